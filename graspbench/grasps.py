@@ -1,0 +1,209 @@
+"""Candidate grasps generated from an object's shape.
+
+A grasp is the pose of the hand frame (``grasp_site``: z is the approach axis, x the closing
+direction from the thumb towards the fingers) in the object frame, plus a finger preshape whose
+opening clears the object by a margin. Families:
+
+- ``side``: approach horizontally towards the main axis from angles θ around it, at several
+  heights, closing across the object horizontally, with the thumb on either side (roll 0, π);
+  for boxes and bottles the angles are the face normals.
+- ``top``: approach down the main axis, closing along several directions in the table plane.
+
+Every grasp is checked free of hand–object collision in MuJoCo before it enters the set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from graspbench import spatial
+from graspbench.errors import ConfigError
+from graspbench.robot.hand import APERTURE_RANGE_M, hand_qpos_for_aperture
+from graspbench.world.objects import ObjectModel
+
+RECT_SHAPES = ("box", "bottle")
+
+
+@dataclass(frozen=True, eq=False)
+class Grasp:
+    """One candidate grasp.
+
+    Attributes:
+        id: Index of the grasp in its object's candidate list.
+        family: ``side`` or ``top``.
+        T_object_hand: (4, 4) pose of the hand frame in the object frame [m].
+        aperture_m: Preshape opening between the pads [m].
+        preshape: (6,) finger joint values of the preshape [rad].
+    """
+
+    id: int
+    family: str
+    T_object_hand: np.ndarray = field(repr=False)
+    aperture_m: float
+    preshape: np.ndarray = field(repr=False)
+
+    @property
+    def approach(self) -> np.ndarray:
+        """Approach direction (hand +z) in the object frame."""
+        return self.T_object_hand[:3, 2].copy()
+
+
+@dataclass(frozen=True)
+class GraspConfig:
+    """Parameters of the grasp generator.
+
+    Attributes:
+        side_angles: Number of approach angles around round objects.
+        side_heights: Fractions of the object height at which side grasps are placed.
+        min_side_height: Lowest side-grasp point above the object's bottom [m] (hand clearance).
+        top_angles: Number of closing directions of top grasps on round objects (over 180°·2).
+        top_depth: Depth of the grasp point below the top for top grasps [m].
+        margin: Opening of the preshape beyond the object's width [m].
+    """
+
+    side_angles: int = 12
+    side_heights: tuple[float, ...] = (0.3, 0.5, 0.7)
+    min_side_height: float = 0.055
+    top_angles: int = 12
+    top_depth: float = 0.05
+    margin: float = 0.03
+
+    def __post_init__(self) -> None:
+        if self.side_angles <= 0 or self.top_angles < 0:
+            raise ConfigError("grasps.side_angles must be positive and grasps.top_angles non-negative")
+        if not self.side_heights or any(not 0 < h < 1 for h in self.side_heights):
+            raise ConfigError(f"grasps.side_heights must be fractions in (0, 1), got {self.side_heights}")
+        if not (0 <= self.margin < APERTURE_RANGE_M[1]):
+            raise ConfigError(f"grasps.margin must be in [0, {APERTURE_RANGE_M[1]}) m, got {self.margin}")
+
+
+def _width_along(obj: ObjectModel, z: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Full width [m] of the object's cross-sections at heights ``z`` along unit xy direction ``u``."""
+    w = obj.width_at(z)  # (..., 2) half widths
+    if obj.shape in RECT_SHAPES:
+        return 2 * (w[..., 0] * abs(u[0]) + w[..., 1] * abs(u[1]))
+    return 2 * np.hypot(w[..., 0] * u[0], w[..., 1] * u[1])
+
+
+def _frame(approach: np.ndarray, closing: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    z = approach / np.linalg.norm(approach)
+    x = closing - np.dot(closing, z) * z
+    x /= np.linalg.norm(x)
+    return spatial.make_T(np.stack([x, np.cross(z, x), z], axis=-1), origin)
+
+
+def _candidates(obj: ObjectModel, cfg: GraspConfig) -> list[tuple[str, np.ndarray, float]]:
+    h = obj.height
+    out: list[tuple[str, np.ndarray, float]] = []
+    max_open = APERTURE_RANGE_M[1]
+    if obj.shape in RECT_SHAPES:
+        thetas = np.deg2rad([0.0, 90.0, 180.0, 270.0])
+    else:
+        thetas = 2 * np.pi * np.arange(cfg.side_angles) / cfg.side_angles
+    heights = sorted({float(np.clip(f * h, cfg.min_side_height, h - 0.02)) for f in cfg.side_heights})
+    heights = [z for z in heights if cfg.min_side_height <= z <= h - 0.02 + 1e-9]
+    for z in heights:
+        for th in thetas:
+            radial = np.array([np.cos(th), np.sin(th), 0.0])
+            tangent = np.array([-np.sin(th), np.cos(th), 0.0])
+            zs = np.linspace(max(z - 0.05, 0.0), min(z + 0.05, h), 11)
+            width = float(np.max(_width_along(obj, zs, tangent)))
+            aperture = width + cfg.margin
+            if aperture > max_open:
+                continue
+            for roll in (0.0, np.pi):
+                closing = tangent if roll == 0.0 else -tangent
+                out.append(("side", _frame(-radial, closing, np.array([0.0, 0.0, z])), aperture))
+    if cfg.top_angles > 0 and not obj.opening:
+        if obj.shape in RECT_SHAPES:
+            phis = np.deg2rad([0.0, 90.0, 180.0, 270.0])
+        else:
+            phis = 2 * np.pi * np.arange(cfg.top_angles) / cfg.top_angles
+        z = h - min(cfg.top_depth, 0.5 * h)
+        zs = np.linspace(max(z - 0.07, 0.0), h, 11)
+        for ph in phis:
+            closing = np.array([np.cos(ph), np.sin(ph), 0.0])
+            width = float(np.max(_width_along(obj, zs, closing)))
+            aperture = width + cfg.margin
+            if aperture > max_open:
+                continue
+            out.append(("top", _frame(np.array([0.0, 0.0, -1.0]), closing, np.array([0.0, 0.0, z])), aperture))
+    return out
+
+
+def generate_grasps(obj: ObjectModel, cfg: GraspConfig | None = None, hand_check: object | None = None) -> list[Grasp]:
+    """Candidate grasps of an object, free of hand–object collision.
+
+    Args:
+        obj: The object.
+        cfg: Generator parameters (defaults if omitted).
+        hand_check: A :class:`~graspbench.world.scene.World` holding ``obj`` used to reject
+            grasps whose preshaped hand touches the object; ``None`` skips the check.
+
+    Returns:
+        The grasps, ids numbered 0..n-1 in generation order.
+    """
+    cfg = cfg or GraspConfig()
+    raw = _candidates(obj, cfg)
+    grasps = [
+        Grasp(id=i, family=fam, T_object_hand=T, aperture_m=a, preshape=hand_qpos_for_aperture(min(a, APERTURE_RANGE_M[1])))
+        for i, (fam, T, a) in enumerate(raw)
+    ]
+    if hand_check is not None:
+        keep = hand_object_free(hand_check, grasps)
+        grasps = [g for g, k in zip(grasps, keep, strict=True) if k]
+        grasps = [Grasp(i, g.family, g.T_object_hand, g.aperture_m, g.preshape) for i, g in enumerate(grasps)]
+    return grasps
+
+
+def hand_object_free(world: object, grasps: list[Grasp]) -> np.ndarray:
+    """Mask of grasps whose preshaped hand does not touch the object.
+
+    The object is placed at the grasp relative to the hand at the arm's zero configuration and
+    only contacts between hand geoms (bodies under the ``grasp_site`` body) and object geoms count.
+    """
+    from graspbench.world.scene import N_ARM, World
+
+    assert isinstance(world, World)
+    m = world.model
+    d = mujoco.MjData(m)
+    d.mocap_pos[:] = world.data.mocap_pos
+    d.mocap_quat[:] = world.data.mocap_quat
+    hand_root = m.site_bodyid[world.grasp_site_id]
+    hand_bodies = {b for b in range(m.nbody) if _is_descendant(m, b, hand_root)}
+    obj_body = m.body("object").id
+    q0 = np.zeros(N_ARM)
+    q0[1] = 0.6  # an arbitrary pose away from the torso
+    keep = np.zeros(len(grasps), dtype=bool)
+    saved = world.data.mocap_pos[world.object_mocap].copy(), world.data.mocap_quat[world.object_mocap].copy()
+    for i, g in enumerate(grasps):
+        d.qpos[:N_ARM] = q0
+        d.qpos[world.hand_qpos_adr] = g.preshape
+        mujoco.mj_kinematics(m, d)
+        sid = world.grasp_site_id
+        T_world_hand = spatial.make_T(d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid])
+        T_world_object = T_world_hand @ spatial.inv_T(g.T_object_hand)
+        d.mocap_pos[world.object_mocap] = T_world_object[:3, 3]
+        d.mocap_quat[world.object_mocap] = spatial.R_to_quat(T_world_object[:3, :3])
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        hit = False
+        for c in d.contact[: d.ncon]:
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            if (b1 == obj_body and b2 in hand_bodies) or (b2 == obj_body and b1 in hand_bodies):
+                hit = True
+                break
+        keep[i] = not hit
+    world.data.mocap_pos[world.object_mocap], world.data.mocap_quat[world.object_mocap] = saved
+    return keep
+
+
+def _is_descendant(m: mujoco.MjModel, body: int, root: int) -> bool:
+    while body > 0:
+        if body == root:
+            return True
+        body = int(m.body_parentid[body])
+    return root == 0

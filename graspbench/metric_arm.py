@@ -1,0 +1,119 @@
+"""The arm metric m_a: collision-free IK solutions per grasp, batched over grasps × ψ × 8.
+
+m_a(g, T_world_object) counts the joint vectors that put the hand at grasp g on the object at
+T_world_object: analytic IK over the arm-angle grid and the 8 global configurations, joint limits
+respected, and no collision of arm + hand (at the grasp's preshape) with the world, the object
+itself, or the arm itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from graspbench import spatial
+from graspbench.robot.arm import Arm
+from graspbench.world.collision import CollisionChecker
+
+
+@dataclass(frozen=True)
+class ArmMetric:
+    """m_a of G grasps at one object pose, with the solutions behind it.
+
+    Attributes:
+        m_a: (G,) number of collision-free IK solutions per grasp.
+        q: (n, 7) the collision-free solutions [rad], grouped by grasp.
+        grasp_index: (n,) which grasp each solution belongs to.
+        n_candidates: IK candidates within joint limits that were collision-checked.
+    """
+
+    m_a: np.ndarray
+    q: np.ndarray
+    grasp_index: np.ndarray
+    n_candidates: int
+
+    def solutions(self, g: int) -> np.ndarray:
+        """The collision-free solutions (k, 7) of grasp ``g``."""
+        return self.q[self.grasp_index == g]
+
+
+def grasp_poses(T_world_object: npt.ArrayLike, T_object_hand: npt.ArrayLike) -> np.ndarray:
+    """World poses (G, 4, 4) of the hand for grasps (G, 4, 4) on an object at one pose (4, 4)."""
+    return np.asarray(T_world_object, dtype=float) @ np.asarray(T_object_hand, dtype=float)
+
+
+def arm_metric(
+    arm: Arm,
+    checker: CollisionChecker,
+    T_world_object: npt.ArrayLike,
+    T_object_hand: npt.ArrayLike,
+    preshapes: npt.ArrayLike,
+    psi: npt.ArrayLike,
+) -> ArmMetric:
+    """m_a of each grasp with the object at ``T_world_object``.
+
+    The caller places the object (and fixtures) in the checker's world first: the object is then
+    an obstacle of the hand as well, as the metric requires.
+
+    Args:
+        arm: The arm (IK and joint limits).
+        checker: Collision checker of the world in its current state.
+        T_world_object: Object pose (4, 4).
+        T_object_hand: Grasps (G, 4, 4): hand (``grasp_site``) poses in the object frame.
+        preshapes: (G, n_hand) finger joint values of each grasp's preshape [rad].
+        psi: Arm-angle grid [rad].
+
+    Returns:
+        The counts and the collision-free solutions.
+    """
+    T_wo = spatial.validate_T(T_world_object, "T_world_object")
+    T_oh = np.asarray(T_object_hand, dtype=float).reshape(-1, 4, 4)
+    pre = np.asarray(preshapes, dtype=float).reshape(T_oh.shape[0], -1)
+    ik = arm.ik_batch(grasp_poses(T_wo, T_oh), psi)
+    gi, ci = np.nonzero(ik.ok)
+    Q = ik.q[gi, ci]
+    free = checker.free_mask(Q, pre[gi]) if Q.shape[0] else np.zeros(0, dtype=bool)
+    m_a = np.bincount(gi[free], minlength=T_oh.shape[0]).astype(int)
+    return ArmMetric(m_a=m_a, q=Q[free], grasp_index=gi[free], n_candidates=int(Q.shape[0]))
+
+
+def first_feasible_pose(
+    arm: Arm,
+    checker: CollisionChecker,
+    T_world_object_options: npt.ArrayLike,
+    T_object_hand: npt.ArrayLike,
+    preshapes: npt.ArrayLike,
+    psi: npt.ArrayLike,
+) -> tuple[np.ndarray, np.ndarray]:
+    """For each grasp, the first object pose of a list at which it has m_a > 0, and that m_a.
+
+    Used by the goal-pose guesses (the paper's Algorithm 1): the poses are tried in order and
+    a grasp stops at its first feasible one. The object must not be placed in the world by the
+    caller: this function moves it through the options.
+
+    Args:
+        T_world_object_options: (K, 4, 4) candidate object poses in the order to try.
+        T_object_hand: (G, 4, 4) grasps. preshapes: (G, n_hand). psi: arm-angle grid [rad].
+
+    Returns:
+        ``(index, m_a)``: (G,) index of the first feasible option (-1 if none) and m_a there (0 if none).
+    """
+    opts = spatial.validate_T(T_world_object_options, "goal pose options").reshape(-1, 4, 4)
+    T_oh = np.asarray(T_object_hand, dtype=float).reshape(-1, 4, 4)
+    pre = np.asarray(preshapes, dtype=float).reshape(T_oh.shape[0], -1)
+    G = T_oh.shape[0]
+    index = np.full(G, -1, dtype=int)
+    m_a = np.zeros(G, dtype=int)
+    todo = np.arange(G)
+    for k, T in enumerate(opts):
+        if todo.size == 0:
+            break
+        checker.world.set_object_pose(T)
+        res = arm_metric(arm, checker, T, T_oh[todo], pre[todo], psi)
+        hit = res.m_a > 0
+        index[todo[hit]] = k
+        m_a[todo[hit]] = res.m_a[hit]
+        todo = todo[~hit]
+    return index, m_a

@@ -1,0 +1,134 @@
+"""Pouring tasks: random instances and the paper's pouring goal guesses (Algorithm 3).
+
+The poured object P starts upright on the table; a receiver R (an open container) stands
+elsewhere. At the goal P is held above R with its main axis 0° to −30° below the horizontal and
+its opening over R. Algorithm 3 places N poses around R at θ_i = 2π·i/N, tangent to R's rim, at
+radius r_m = R.radius/2 + P.radius from R's axis and at height R.height + δ over R's bottom.
+
+Our reading of the geometry (the paper gives the hand frame, not P's): the centre of P's opening
+sits at that point, P's main axis (bottom → opening) points towards R's axis and is tilted down
+by the tilt angle, so P's opening is over R and P's body outside. P's frame x axis is the upward
+normal of its main axis in the vertical plane and y completes the frame, which makes P's own
+frame orthonormal and its roll fixed; the grasps around P's axis provide the hand's variety.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from graspbench import spatial
+from graspbench.errors import ConfigError
+
+POURED = ("pringles", "white_cup", "soft_scrub")
+RECEIVERS = ("red_cup", "red_plate", "red_bowl")
+
+
+def pour_radius(receiver_radius: float, poured_radius: float) -> float:
+    """r_m = R.radius / 2 + P.radius [m]."""
+    return 0.5 * float(receiver_radius) + float(poured_radius)
+
+
+def pour_poses(
+    p_receiver: npt.ArrayLike,
+    receiver_radius: float,
+    receiver_height: float,
+    poured_radius: float,
+    poured_height: float,
+    n: int,
+    tilts: npt.ArrayLike = (0.0, np.deg2rad(15.0), np.deg2rad(30.0)),
+    delta: float = 0.03,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Algorithm 3's goal guesses as poses of the poured object.
+
+    Args:
+        p_receiver: World position of the receiver's frame (centre of its bottom) [m].
+        receiver_radius: R.radius [m]. receiver_height: R.height [m].
+        poured_radius: P.radius [m]. poured_height: P.height (bottom to opening) [m].
+        n: Number N of angles θ_i = 2π·i/N around the receiver.
+        tilts: Downward tilts of P's main axis below the horizontal, each in [0, π/6] [rad].
+        delta: Height δ of P's opening over the receiver's rim [m].
+
+    Returns:
+        ``(T_world_poured, theta, tilt)``: (N·T, 4, 4) poses of P's frame (bottom centre, z along
+        the main axis), and the angle and tilt of each, ordered by θ then tilt.
+    """
+    if int(n) != n or n <= 0:
+        raise ConfigError(f"number of pouring goal guesses N must be a positive integer, got {n}")
+    tilts = np.atleast_1d(np.asarray(tilts, dtype=float))
+    if tilts.size == 0 or np.any(~np.isfinite(tilts)) or np.any(tilts < -1e-12) or np.any(tilts > np.pi / 6 + 1e-12):
+        raise ConfigError(f"pouring tilts must be in [0, 30] degrees below the horizontal, got {np.rad2deg(tilts)}")
+    for name, v in (
+        ("receiver_radius", receiver_radius),
+        ("receiver_height", receiver_height),
+        ("poured_radius", poured_radius),
+        ("poured_height", poured_height),
+    ):
+        if not (np.isfinite(v) and v > 0):
+            raise ConfigError(f"{name} must be positive, got {v}")
+    if not (np.isfinite(delta) and delta >= 0):
+        raise ConfigError(f"pouring height margin delta must be non-negative, got {delta}")
+    c = np.asarray(p_receiver, dtype=float)
+    r_m = pour_radius(receiver_radius, poured_radius)
+    theta = 2 * np.pi * np.arange(int(n)) / int(n)
+    th, ti = np.meshgrid(theta, tilts, indexing="ij")
+    th, ti = th.ravel(), ti.ravel()
+    radial = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], axis=-1)
+    up = np.array([0.0, 0.0, 1.0])
+    opening = c + r_m * radial + (receiver_height + delta) * up
+    z_axis = -np.cos(ti)[:, None] * radial - np.sin(ti)[:, None] * up  # towards R, tilted down
+    x_axis = -np.sin(ti)[:, None] * radial + np.cos(ti)[:, None] * up  # upward normal of z
+    y_axis = np.cross(z_axis, x_axis)
+    R = np.stack([x_axis, y_axis, z_axis], axis=-1)
+    origin = opening - poured_height * z_axis
+    return spatial.make_T(R, origin), th, ti
+
+
+@dataclass(frozen=True)
+class PourConfig:
+    """Sampling of pouring instances (lengths [m], angles [rad]).
+
+    Attributes:
+        receiver: Receiver object name.
+        region_x / region_y: World (min, max) of start and receiver positions.
+        min_separation: Minimum horizontal distance between the poured object and the receiver.
+        edge_margin: Minimum distance of an object's centre from the table's edges.
+        n_guesses: N of Algorithm 3.
+        tilts_deg: Tilts of the poured object's main axis below the horizontal [deg].
+        delta: Height of the opening over the receiver's rim [m].
+        max_resample: Draws allowed to find an instance whose start has a feasible grasp.
+    """
+
+    receiver: str = "red_cup"
+    region_x: tuple[float, float] = (0.35, 0.80)
+    region_y: tuple[float, float] = (-0.70, 0.15)
+    min_separation: float = 0.25
+    edge_margin: float = 0.10
+    n_guesses: int = 16
+    tilts_deg: tuple[float, ...] = (0.0, 15.0, 30.0)
+    delta: float = 0.03
+    max_resample: int = 50
+
+    def __post_init__(self) -> None:
+        from graspbench.errors import UnknownNameError
+
+        if self.receiver not in RECEIVERS:
+            raise UnknownNameError("receiver", self.receiver, RECEIVERS)
+        if int(self.n_guesses) != self.n_guesses or self.n_guesses <= 0:
+            raise ConfigError(f"task.n_guesses (N) must be a positive integer, got {self.n_guesses}")
+        t = np.asarray(self.tilts_deg, dtype=float)
+        if t.size == 0 or np.any(t < 0) or np.any(t > 30):
+            raise ConfigError(f"task.tilts_deg must be within [0, 30], got {list(self.tilts_deg)}")
+        for name in ("region_x", "region_y"):
+            lo, hi = getattr(self, name)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ConfigError(f"task.{name} must be (min, max) with min < max, got {getattr(self, name)}")
+        if self.max_resample <= 0:
+            raise ConfigError(f"task.max_resample must be positive, got {self.max_resample}")
+
+    @property
+    def tilts(self) -> np.ndarray:
+        """Tilts in [rad]."""
+        return np.deg2rad(np.asarray(self.tilts_deg, dtype=float))

@@ -1,0 +1,398 @@
+"""Task scenes composed with MjSpec: the LWA4 on a torso, a table, fixtures and objects.
+
+One :class:`World` is compiled per (scene config, object, fixture, receiver) and reused for many
+trials: the object, the fixture and the receiver are mocap bodies whose poses change without a
+recompile, and a copy of the object hangs under the hand ("held" body) whose pose relative to the
+hand and whose collisions are switched at run time when the object is grasped.
+
+Collision bits: robot geoms (arm, hand) and the held object have ``contype=1, conaffinity=1``;
+environment geoms (table, torso, floor, fixtures, objects on the table) have ``contype=2,
+conaffinity=1``. Environment geoms therefore never collide with each other, so ``data.ncon``
+counts exactly the contacts that involve the robot or what it holds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from graspbench import spatial
+from graspbench.errors import AssetError, ConfigError, UnknownNameError
+from graspbench.paths import lwa4_dir
+from graspbench.world.objects import ObjectModel, add_object_geoms, load_object
+
+ROBOT_BITS = (1, 1)
+ENV_BITS = (2, 1)
+N_ARM = 7
+PARK_POS = np.array([0.0, 0.0, -10.0])
+"""Where bodies that are absent from the current instance wait (far below the floor) [m]."""
+
+FIXTURES = ("none", "box", "open_box")
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Geometry of the workcell, all lengths in [m] and angles in [rad].
+
+    Attributes:
+        mount_pos: Position of the arm's ``base`` body in the world (the paper's right arm).
+        mount_rpy: Orientation of ``base`` (URDF roll-pitch-yaw); the default points joint 1 along -y.
+        table_center: (x, y) of the table top's centre.
+        table_size: (length along x, width along y) of the table top.
+        table_height: Height of the table top above the floor.
+        table_thickness: Thickness of the table top slab.
+        torso_center: Centre of the torso box.
+        torso_half_extents: Half sizes of the torso box.
+        box_half_extents: Half sizes of the closed box fixture (``on_box`` goal).
+        open_box_inner: Inner half sizes (x, y, height/2) of the open box fixture (``in_box`` goal).
+        open_box_wall: Wall and bottom thickness of the open box.
+        clearance: Air gap kept between an object resting on a surface and that surface, so a
+            grasped object at its start pose does not count as touching the table.
+    """
+
+    mount_pos: tuple[float, float, float] = (0.0, -0.10, 1.02)
+    mount_rpy: tuple[float, float, float] = (-np.pi / 2, 0.0, np.pi)
+    table_center: tuple[float, float] = (0.60, -0.20)
+    table_size: tuple[float, float] = (0.70, 1.20)
+    table_height: float = 0.72
+    table_thickness: float = 0.04
+    torso_center: tuple[float, float, float] = (-0.06, 0.0, 0.60)
+    torso_half_extents: tuple[float, float, float] = (0.09, 0.09, 0.56)
+    box_half_extents: tuple[float, float, float] = (0.10, 0.10, 0.075)
+    open_box_inner: tuple[float, float, float] = (0.13, 0.13, 0.06)
+    open_box_wall: float = 0.01
+    clearance: float = 0.002
+
+    def __post_init__(self) -> None:
+        for name in ("table_height", "table_thickness", "open_box_wall"):
+            if not np.isfinite(getattr(self, name)) or getattr(self, name) <= 0:
+                raise ConfigError(f"scene.{name} must be a positive finite number, got {getattr(self, name)}")
+        if not (np.isfinite(self.clearance) and 0 <= self.clearance < 0.05):
+            raise ConfigError(f"scene.clearance must be in [0, 0.05) m, got {self.clearance}")
+        for name in ("table_size", "torso_half_extents", "box_half_extents", "open_box_inner"):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise ConfigError(f"scene.{name} must be positive finite numbers, got {getattr(self, name)}")
+        for name in ("mount_pos", "mount_rpy", "table_center", "torso_center"):
+            if not np.all(np.isfinite(np.asarray(getattr(self, name), dtype=float))):
+                raise ConfigError(f"scene.{name} must be finite, got {getattr(self, name)}")
+
+    @property
+    def T_world_base(self) -> np.ndarray:
+        """Pose of the arm's base in the world."""
+        return spatial.make_T(spatial.rpy_to_R(*self.mount_rpy), self.mount_pos)
+
+    @property
+    def table_top_z(self) -> float:
+        """Height of the table's top surface [m]."""
+        return self.table_height
+
+    def on_table(self, xy: npt.ArrayLike, margin: float = 0.0) -> bool:
+        """True if the point ``xy`` lies on the table top, at least ``margin`` [m] from its edges."""
+        xy = np.asarray(xy, dtype=float)
+        half = np.asarray(self.table_size) / 2 - margin
+        return bool(np.all(np.abs(xy - np.asarray(self.table_center)) <= half))
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """What a compiled world contains besides the robot and the table."""
+
+    object: str
+    fixture: str = "none"
+    receiver: str | None = None
+    scene: SceneConfig = field(default_factory=SceneConfig)
+
+    def __post_init__(self) -> None:
+        if self.fixture not in FIXTURES:
+            raise UnknownNameError("fixture", self.fixture, FIXTURES)
+
+
+def _set_bits(geom: mujoco.MjsGeom, bits: tuple[int, int]) -> None:
+    geom.contype, geom.conaffinity = bits
+
+
+def _add_box(
+    body: mujoco.MjsBody,
+    name: str,
+    half: Sequence[float],
+    pos: Sequence[float] = (0.0, 0.0, 0.0),
+    rgba: Sequence[float] = (0.6, 0.6, 0.6, 1.0),
+) -> mujoco.MjsGeom:
+    g = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), pos=list(pos), rgba=list(rgba))
+    _set_bits(g, ENV_BITS)
+    g.group = 1
+    return g
+
+
+def _load_robot() -> mujoco.MjSpec:
+    path = lwa4_dir() / "lwa4.xml"
+    if not path.is_file():
+        raise AssetError(f"robot model not found: {path}")
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # MuJoCo raises ValueError with a multi-line parser message.
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise AssetError(f"malformed robot MJCF {path}: {first}") from exc
+
+
+def mounted_robot_spec(scene: SceneConfig) -> mujoco.MjSpec:
+    """The robot's MjSpec with its ``base`` body moved to the scene's mount pose."""
+    spec = _load_robot()
+    base = spec.body("base")
+    if base is None:
+        raise AssetError("robot model has no body named 'base'")
+    base.pos = list(scene.mount_pos)
+    base.quat = list(spatial.R_to_quat(spatial.rpy_to_R(*scene.mount_rpy)))
+    return spec
+
+
+def build_spec(world: WorldSpec) -> mujoco.MjSpec:
+    """The MjSpec of a task scene (not yet compiled)."""
+    sc = world.scene
+    obj = load_object(world.object)
+    receiver = load_object(world.receiver) if world.receiver else None
+
+    # The robot's own spec is the scene: mount its base, then add the workcell around it.
+    spec = mounted_robot_spec(sc)
+    spec.modelname = f"lwa4_{world.object}"
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+    spec.stat.center = [0.4, -0.25, 0.9]
+    spec.stat.extent = 1.2
+
+    wb = spec.worldbody
+    spec.add_texture(
+        name="grid",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=[0.2, 0.3, 0.4],
+        rgb2=[0.1, 0.2, 0.3],
+        width=300,
+        height=300,
+    )
+    spec.add_material(name="grid", texrepeat=[5, 5], reflectance=0.1, textures=["", "grid"])
+    floor = wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="grid")
+    _set_bits(floor, ENV_BITS)
+    wb.add_light(name="key", pos=[0.5, -0.5, 3.0], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    wb.add_light(name="fill", pos=[1.5, 0.5, 2.0], dir=[-0.6, -0.2, -0.8])
+    wb.add_camera(name="overview", pos=[1.75, -1.35, 1.75], xyaxes=[0.62, 0.78, 0, -0.38, 0.3, 0.87])
+    wb.add_camera(name="front", pos=[1.9, -0.25, 1.35], xyaxes=[0, 1, 0, -0.33, 0, 0.94])
+
+    # Torso and table (static, environment bits).
+    _add_box(wb, "torso", sc.torso_half_extents, sc.torso_center, rgba=(0.35, 0.35, 0.4, 1.0))
+    table = wb.add_body(name="table", pos=[*sc.table_center, sc.table_height - sc.table_thickness / 2])
+    _add_box(table, "table_top", [sc.table_size[0] / 2, sc.table_size[1] / 2, sc.table_thickness / 2],
+             rgba=(0.55, 0.4, 0.3, 1.0))
+    leg_h = (sc.table_height - sc.table_thickness) / 2
+    for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+        _add_box(
+            table,
+            f"table_leg{i}",
+            [0.025, 0.025, leg_h],
+            [sx * (sc.table_size[0] / 2 - 0.04), sy * (sc.table_size[1] / 2 - 0.04), -sc.table_thickness / 2 - leg_h],
+            rgba=(0.45, 0.32, 0.25, 1.0),
+        )
+
+    # Mocap bodies: the object on the table, the fixture, the receiver.
+    ob = wb.add_body(name="object", mocap=True, pos=list(PARK_POS))
+    for g in add_object_geoms(spec, ob, obj, "object"):
+        _set_bits(spec.geom(g), ENV_BITS)
+    if world.fixture == "box":
+        fx = wb.add_body(name="fixture", mocap=True, pos=list(PARK_POS))
+        h = sc.box_half_extents
+        _add_box(fx, "fixture_col0", h, (0, 0, h[2]), rgba=(0.75, 0.65, 0.45, 1.0))
+    elif world.fixture == "open_box":
+        fx = wb.add_body(name="fixture", mocap=True, pos=list(PARK_POS))
+        ix, iy, ih = sc.open_box_inner
+        t = sc.open_box_wall
+        col = (0.75, 0.65, 0.45, 1.0)
+        _add_box(fx, "fixture_col0", (ix + t, iy + t, t / 2), (0, 0, t / 2), rgba=col)
+        _add_box(fx, "fixture_col1", (t / 2, iy + t, ih), (ix + t / 2, 0, t + ih), rgba=col)
+        _add_box(fx, "fixture_col2", (t / 2, iy + t, ih), (-ix - t / 2, 0, t + ih), rgba=col)
+        _add_box(fx, "fixture_col3", (ix, t / 2, ih), (0, iy + t / 2, t + ih), rgba=col)
+        _add_box(fx, "fixture_col4", (ix, t / 2, ih), (0, -iy - t / 2, t + ih), rgba=col)
+    if receiver is not None:
+        rb = wb.add_body(name="receiver", mocap=True, pos=list(PARK_POS))
+        for g in add_object_geoms(spec, rb, receiver, "receiver"):
+            _set_bits(spec.geom(g), ENV_BITS)
+
+    # The held copy of the object: child of the body carrying grasp_site, collisions switched at run time.
+    grasp_site = spec.site("grasp_site")
+    if grasp_site is None:
+        raise AssetError("robot model has no site named 'grasp_site'")
+    hand_body = grasp_site.parent
+    held = hand_body.add_body(name="held", pos=[0.0, 0.0, 1.0])
+    held_geoms = add_object_geoms(spec, held, obj, "held")
+    for g in held_geoms:
+        _set_bits(spec.geom(g), ROBOT_BITS)
+    # The held object never collides with the hand that holds it (palm, fingers, last link).
+    hand_bodies = _subtree_names(hand_body) | {hand_body.name}
+    if hand_body.parent is not None and hand_body.parent.name != "world":
+        hand_bodies.add(hand_body.parent.name)
+    for b in sorted(hand_bodies - {"held"}):
+        spec.add_exclude(bodyname1="held", bodyname2=b)
+    return spec
+
+
+def _subtree_names(body: mujoco.MjsBody) -> set[str]:
+    out: set[str] = set()
+    for child in body.bodies:
+        out.add(child.name)
+        out |= _subtree_names(child)
+    return out
+
+
+class World:
+    """A compiled task scene with handles to the parts that change between trials.
+
+    Attributes:
+        spec: The world description it was compiled from.
+        model: The compiled MjModel (its held-object fields are edited at run time).
+        data: An MjData for single queries.
+        version: Incremented whenever a model field is edited, so batched users can refresh.
+    """
+
+    def __init__(self, world: WorldSpec) -> None:
+        self.spec = world
+        self.mjspec = build_spec(world)
+        try:
+            self.model = self.mjspec.compile()
+        except Exception as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise AssetError(f"scene for object {world.object!r} does not compile: {first}") from exc
+        self.data = mujoco.MjData(self.model)
+        self.version = 0
+        m = self.model
+        self.object_model: ObjectModel = load_object(world.object)
+        self.receiver_model: ObjectModel | None = load_object(world.receiver) if world.receiver else None
+
+        self.arm_joint_ids = np.array([m.joint(f"joint{i}").id for i in range(1, N_ARM + 1)])
+        self.arm_qpos_adr = m.jnt_qposadr[self.arm_joint_ids]
+        hinge = [j for j in range(m.njnt) if j not in set(self.arm_joint_ids.tolist())]
+        self.hand_joint_ids = np.array(hinge, dtype=int)
+        self.hand_qpos_adr = m.jnt_qposadr[self.hand_joint_ids] if hinge else np.zeros(0, int)
+        if not np.array_equal(self.arm_qpos_adr, np.arange(N_ARM)):
+            raise AssetError("arm joints joint1..joint7 must be the first 7 qpos entries")
+        self.joint_limits = m.jnt_range[self.arm_joint_ids].copy()
+        self.grasp_site_id = m.site("grasp_site").id
+        self.attachment_site_id = m.site("attachment_site").id
+        self.base_body_id = m.body("base").id
+        self.held_body_id = m.body("held").id
+        self.object_mocap = int(m.body_mocapid[m.body("object").id])
+        self.fixture_mocap = int(m.body_mocapid[m.body("fixture").id]) if world.fixture != "none" else -1
+        self.receiver_mocap = int(m.body_mocapid[m.body("receiver").id]) if world.receiver else -1
+        self.held_geom_ids = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] == self.held_body_id])
+        self.object_geom_ids = np.array(
+            [g for g in range(m.ngeom) if m.geom_bodyid[g] == m.body("object").id and m.geom_contype[g]]
+        )
+        self._held_bits = (m.geom_contype[self.held_geom_ids].copy(), m.geom_conaffinity[self.held_geom_ids].copy())
+        self._object_bits = (
+            m.geom_contype[self.object_geom_ids].copy(),
+            m.geom_conaffinity[self.object_geom_ids].copy(),
+        )
+        mujoco.mj_kinematics(m, self.data)
+        self.T_world_base = self.body_pose(self.base_body_id)
+        self.shoulder_point = self.T_world_base[:3, :3] @ np.array([0.0, 0.0, 0.240]) + self.T_world_base[:3, 3]
+        self.detach()
+        self.hide_object()
+
+    # ----------------------------------------------------------------- poses of the movable parts
+    def body_pose(self, body_id: int) -> np.ndarray:
+        """World pose of a body after the last kinematics call."""
+        return spatial.make_T(self.data.xmat[body_id].reshape(3, 3), self.data.xpos[body_id])
+
+    def _set_mocap(self, mocap_id: int, T_world_body: npt.ArrayLike | None) -> None:
+        if T_world_body is None:
+            self.data.mocap_pos[mocap_id] = PARK_POS
+            self.data.mocap_quat[mocap_id] = (1.0, 0.0, 0.0, 0.0)
+            return
+        T = spatial.validate_T(T_world_body)
+        self.data.mocap_pos[mocap_id] = T[:3, 3]
+        self.data.mocap_quat[mocap_id] = spatial.R_to_quat(T[:3, :3])
+
+    def set_object_pose(self, T_world_object: npt.ArrayLike | None) -> None:
+        """Place the (free, not held) object; ``None`` parks it out of the scene."""
+        self._set_mocap(self.object_mocap, T_world_object)
+
+    def hide_object(self) -> None:
+        """Remove the free object from the scene."""
+        self._set_mocap(self.object_mocap, None)
+
+    def set_fixture_pose(self, T_world_fixture: npt.ArrayLike | None) -> None:
+        """Place the fixture (box or open box): its frame is the centre of its bottom face."""
+        if self.fixture_mocap < 0:
+            if T_world_fixture is None:
+                return
+            raise ConfigError(f"world for {self.spec.object!r} was built without a fixture")
+        self._set_mocap(self.fixture_mocap, T_world_fixture)
+
+    def set_receiver_pose(self, T_world_receiver: npt.ArrayLike | None) -> None:
+        """Place the pouring receiver (object frame convention: bottom centre)."""
+        if self.receiver_mocap < 0:
+            if T_world_receiver is None:
+                return
+            raise ConfigError(f"world for {self.spec.object!r} was built without a receiver")
+        self._set_mocap(self.receiver_mocap, T_world_receiver)
+
+    def mocap_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the mocap positions and quaternions (for batched evaluation)."""
+        return self.data.mocap_pos.copy(), self.data.mocap_quat.copy()
+
+    # ----------------------------------------------------------------- held object
+    def attach(self, T_object_hand: npt.ArrayLike) -> None:
+        """Hold the object: it follows the hand at the given grasp and collides with the world.
+
+        Args:
+            T_object_hand: Pose of the hand frame (``grasp_site``) in the object frame.
+        """
+        T_hand_object = spatial.inv_T(spatial.validate_T(T_object_hand, "T_object_hand"))
+        m = self.model
+        parent = m.body_parentid[self.held_body_id]
+        # grasp_site's pose in its body, then the object relative to that body.
+        T_parent_site = spatial.make_T(
+            spatial.quat_to_R(m.site_quat[self.grasp_site_id]), m.site_pos[self.grasp_site_id]
+        )
+        assert m.site_bodyid[self.grasp_site_id] == parent
+        T_parent_object = T_parent_site @ T_hand_object
+        m.body_pos[self.held_body_id] = T_parent_object[:3, 3]
+        m.body_quat[self.held_body_id] = spatial.R_to_quat(T_parent_object[:3, :3])
+        m.geom_contype[self.held_geom_ids] = self._held_bits[0]
+        m.geom_conaffinity[self.held_geom_ids] = self._held_bits[1]
+        self.hide_object()
+        self.held = True
+        self.version += 1
+
+    def detach(self) -> None:
+        """Release the held object (its copy under the hand stops colliding)."""
+        m = self.model
+        m.geom_contype[self.held_geom_ids] = 0
+        m.geom_conaffinity[self.held_geom_ids] = 0
+        m.body_pos[self.held_body_id] = (0.0, 0.0, 1.0)
+        self.held = False
+        self.version += 1
+
+    # ----------------------------------------------------------------- robot state
+    def set_hand(self, q_hand: npt.ArrayLike) -> None:
+        """Set the finger joints (they stay there for all later queries)."""
+        q_hand = np.asarray(q_hand, dtype=float)
+        if q_hand.shape != self.hand_qpos_adr.shape:
+            raise ConfigError(f"hand configuration must have {self.hand_qpos_adr.size} values, got {q_hand.shape}")
+        self.data.qpos[self.hand_qpos_adr] = q_hand
+
+    @property
+    def q_hand(self) -> np.ndarray:
+        """The current finger joint values."""
+        return self.data.qpos[self.hand_qpos_adr].copy()
+
+    def fk(self, q: npt.ArrayLike, site: str = "grasp_site") -> np.ndarray:
+        """World pose of a site (``grasp_site`` by default) at arm configuration ``q`` (7,) [rad]."""
+        q = np.asarray(q, dtype=float)
+        self.data.qpos[:N_ARM] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        sid = self.grasp_site_id if site == "grasp_site" else self.model.site(site).id
+        return spatial.make_T(self.data.site_xmat[sid].reshape(3, 3), self.data.site_xpos[sid])
