@@ -21,7 +21,7 @@ import numpy as np
 
 from graspbench import spatial
 from graspbench.errors import ConfigError
-from graspbench.robot.hand import APERTURE_RANGE_M, hand_qpos_for_aperture
+from graspbench.robot.hand import APERTURE_RANGE_M, distal_hinge_z, hand_geometry, hand_qpos_for_aperture
 from graspbench.world.objects import ObjectModel
 
 RECT_SHAPES = ("box", "bottle")
@@ -60,8 +60,10 @@ class GraspConfig:
         side_heights: Fractions of the object height at which side grasps are placed.
         min_side_height: Lowest side-grasp point above the object's bottom [m] (hand clearance).
         top_angles: Number of closing directions of top grasps on round objects (over 180°·2).
-        top_depth: Depth of the grasp point below the top for top grasps [m].
+        top_depth: Largest depth of the grasp point below the top for top grasps [m].
         margin: Opening of the preshape beyond the object's width [m].
+        clearance: Gap kept between the object and the splayed proximal finger links [m].
+        top_grasps: Generate top grasps (off for poured objects: the palm would cover the opening).
     """
 
     side_angles: int = 12
@@ -70,6 +72,8 @@ class GraspConfig:
     top_angles: int = 12
     top_depth: float = 0.05
     margin: float = 0.03
+    clearance: float = 0.005
+    top_grasps: bool = True
 
     def __post_init__(self) -> None:
         if self.side_angles <= 0 or self.top_angles < 0:
@@ -95,6 +99,17 @@ def _frame(approach: np.ndarray, closing: np.ndarray, origin: np.ndarray) -> np.
     return spatial.make_T(np.stack([x, np.cross(z, x), z], axis=-1), origin)
 
 
+def _standoff(aperture: float, near: float, clearance: float) -> float:
+    """Distance [m] beyond the grasp point at which the object's centre must lie.
+
+    The face towards the palm, ``near`` [m] before the centre, must stay ``clearance`` beyond
+    the distal hinges of the preshape; 0 if that already holds with the centre at the grasp point.
+    """
+    g = hand_geometry()
+    need = distal_hinge_z(hand_qpos_for_aperture(aperture)) + clearance - g.grasp_z + near
+    return max(0.0, need) if near > 0 else need
+
+
 def _candidates(obj: ObjectModel, cfg: GraspConfig) -> list[tuple[str, np.ndarray, float]]:
     h = obj.height
     out: list[tuple[str, np.ndarray, float]] = []
@@ -114,22 +129,27 @@ def _candidates(obj: ObjectModel, cfg: GraspConfig) -> list[tuple[str, np.ndarra
             aperture = width + cfg.margin
             if aperture > max_open:
                 continue
+            w_near = float(np.max(_width_along(obj, zs, radial))) / 2
+            s_ax = _standoff(aperture, w_near, cfg.clearance)
+            origin = np.array([0.0, 0.0, z]) + s_ax * radial  # the axis lies s_ax beyond the grasp point
             for roll in (0.0, np.pi):
                 closing = tangent if roll == 0.0 else -tangent
-                out.append(("side", _frame(-radial, closing, np.array([0.0, 0.0, z])), aperture))
-    if cfg.top_angles > 0 and not obj.opening:
+                out.append(("side", _frame(-radial, closing, origin), aperture))
+    if cfg.top_angles > 0 and not obj.opening and cfg.top_grasps:
         if obj.shape in RECT_SHAPES:
             phis = np.deg2rad([0.0, 90.0, 180.0, 270.0])
         else:
             phis = 2 * np.pi * np.arange(cfg.top_angles) / cfg.top_angles
-        z = h - min(cfg.top_depth, 0.5 * h)
-        zs = np.linspace(max(z - 0.07, 0.0), h, 11)
+        zs = np.linspace(max(h - 0.08, 0.0), h, 11)
         for ph in phis:
             closing = np.array([np.cos(ph), np.sin(ph), 0.0])
             width = float(np.max(_width_along(obj, zs, closing)))
             aperture = width + cfg.margin
             if aperture > max_open:
                 continue
+            # The top face must stay beyond the distal hinges: grasp point at most this deep.
+            depth = min(cfg.top_depth, -_standoff(aperture, 0.0, cfg.clearance))
+            z = h - depth
             out.append(("top", _frame(np.array([0.0, 0.0, -1.0]), closing, np.array([0.0, 0.0, z])), aperture))
     return out
 

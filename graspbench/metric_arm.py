@@ -86,16 +86,21 @@ def first_feasible_pose(
     T_object_hand: npt.ArrayLike,
     preshapes: npt.ArrayLike,
     psi: npt.ArrayLike,
+    psi_exist: npt.ArrayLike | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """For each grasp, the first object pose of a list at which it has m_a > 0, and that m_a.
+    """For each grasp, the first object pose of a list at which it is feasible, and m_a there.
 
-    Used by the goal-pose guesses (the paper's Algorithm 1): the poses are tried in order and
-    a grasp stops at its first feasible one. The object must not be placed in the world by the
-    caller: this function moves it through the options.
+    Used by the goal-pose guesses (the paper's Algorithms 1 and 3): the poses are tried in order
+    and a grasp stops at its first feasible one, i.e. the first with a collision-free IK
+    solution. Existence is tested on the arm-angle grid ``psi_exist`` (a subset of ``psi``,
+    coarser for speed), m_a is then counted on ``psi`` at the pose found. A kinematic pre-pass
+    (IK within limits, no collision) skips the poses a grasp cannot reach at all. The caller must
+    not rely on the object's placement afterwards: this function moves it through the options.
 
     Args:
         T_world_object_options: (K, 4, 4) candidate object poses in the order to try.
-        T_object_hand: (G, 4, 4) grasps. preshapes: (G, n_hand). psi: arm-angle grid [rad].
+        T_object_hand: (G, 4, 4) grasps. preshapes: (G, n_hand).
+        psi: Arm-angle grid of m_a [rad]. psi_exist: grid of the existence test (default: psi).
 
     Returns:
         ``(index, m_a)``: (G,) index of the first feasible option (-1 if none) and m_a there (0 if none).
@@ -103,17 +108,32 @@ def first_feasible_pose(
     opts = spatial.validate_T(T_world_object_options, "goal pose options").reshape(-1, 4, 4)
     T_oh = np.asarray(T_object_hand, dtype=float).reshape(-1, 4, 4)
     pre = np.asarray(preshapes, dtype=float).reshape(T_oh.shape[0], -1)
-    G = T_oh.shape[0]
+    psi_e = np.asarray(psi if psi_exist is None else psi_exist, dtype=float)
+    K, G = opts.shape[0], T_oh.shape[0]
     index = np.full(G, -1, dtype=int)
     m_a = np.zeros(G, dtype=int)
-    todo = np.arange(G)
-    for k, T in enumerate(opts):
-        if todo.size == 0:
-            break
-        checker.world.set_object_pose(T)
-        res = arm_metric(arm, checker, T, T_oh[todo], pre[todo], psi)
-        hit = res.m_a > 0
-        index[todo[hit]] = k
-        m_a[todo[hit]] = res.m_a[hit]
-        todo = todo[~hit]
+    if G == 0 or K == 0:
+        return index, m_a
+    # Kinematic pre-pass over all options × grasps at once.
+    ik = arm.ik_batch((opts[:, None] @ T_oh[None]).reshape(-1, 4, 4), psi_e)
+    ok = ik.ok.reshape(K, G, -1)
+    q_all = ik.q.reshape(K, G, ok.shape[-1], -1)
+    reach = ok.any(axis=-1)
+    todo = np.ones(G, dtype=bool)
+    for k in range(K):
+        cand = np.nonzero(todo & reach[k])[0]
+        if cand.size == 0:
+            if not todo.any():
+                break
+            continue
+        checker.world.set_object_pose(opts[k])
+        gi_local, ci = np.nonzero(ok[k, cand])
+        free = checker.free_mask(q_all[k, cand[gi_local], ci], pre[cand[gi_local]])
+        hit = cand[np.unique(gi_local[free])]
+        if hit.size == 0:
+            continue
+        res = arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi)
+        index[hit] = k
+        m_a[hit] = res.m_a
+        todo[hit] = False
     return index, m_a

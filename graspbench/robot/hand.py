@@ -50,6 +50,8 @@ class HandGeometry:
         finger_pad_x: x offset of a finger pad site in its distal frame [m] (negative: inner side).
         thumb_pad_x: x offset of the thumb pad site in its distal frame [m] (positive: inner side).
         joint_range: ``(6, 2)`` joint limits of the hand joints [rad].
+        knuckle_z: z of the knuckles in the palm frame [m].
+        grasp_z: z of ``grasp_site`` in the palm frame [m].
     """
 
     finger_knuckle_x: float
@@ -58,6 +60,8 @@ class HandGeometry:
     finger_pad_x: float
     thumb_pad_x: float
     joint_range: np.ndarray
+    knuckle_z: float = 0.0745
+    grasp_z: float = 0.15
 
 
 @functools.cache
@@ -83,6 +87,8 @@ def hand_geometry() -> HandGeometry:
         finger_pad_x=float(model.site("finger1_tip").pos[0]),
         thumb_pad_x=float(model.site("thumb_tip").pos[0]),
         joint_range=joint_range,
+        knuckle_z=float(f1[2]),
+        grasp_z=float(model.site("grasp_site").pos[2]),
     )
 
 
@@ -110,6 +116,17 @@ def hand_qpos_for_aperture(aperture_m: float) -> np.ndarray:
     q_thumb = np.arcsin((-0.5 * a - g.thumb_knuckle_x - g.thumb_pad_x) / g.proximal_length)
     # The distal hinge undoes the proximal one, so the distal links stay parallel to palm z.
     return np.array([q_finger, -q_finger, q_finger, -q_finger, q_thumb, -q_thumb])
+
+
+def distal_hinge_z(q_hand: np.ndarray) -> float:
+    """Lowest distal-hinge height [m] along palm z of a preshape: where the fingers turn parallel.
+
+    An object surface facing the palm must stay beyond this height, or the proximal links,
+    which splay outwards from the knuckles, cut into it.
+    """
+    g = hand_geometry()
+    q = np.asarray(q_hand, dtype=float)
+    return float(g.knuckle_z + g.proximal_length * np.min(np.cos(q[[0, 2, 4]])))
 
 
 def closed_hand_qpos() -> np.ndarray:

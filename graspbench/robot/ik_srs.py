@@ -58,6 +58,19 @@ _R_FIXED = (
 )
 
 
+def _signed_columns(F: np.ndarray) -> tuple[tuple[int, float], ...]:
+    """Column ``j`` of ``M @ F`` is ``sign_j * M[:, k_j]`` for a signed permutation ``F``."""
+    out = []
+    for j in range(3):
+        k = int(np.argmax(np.abs(F[:, j])))
+        assert abs(abs(F[k, j]) - 1.0) < 1e-12
+        out.append((k, float(np.sign(F[k, j]))))
+    return tuple(out)
+
+
+_FIXED_COLS = tuple(_signed_columns(F) for F in _R_FIXED)
+
+
 def _eye3() -> np.ndarray:
     return np.eye(3)
 
@@ -139,33 +152,27 @@ def within_limits(q: npt.ArrayLike, limits: npt.ArrayLike) -> np.ndarray:
     return np.all((q >= lim[:, 0]) & (q <= lim[:, 1]), axis=-1)
 
 
-def _rz(q: np.ndarray) -> np.ndarray:
-    c, s = np.cos(q), np.sin(q)
-    R = np.zeros((*q.shape, 3, 3))
-    R[..., 0, 0] = c
-    R[..., 0, 1] = -s
-    R[..., 1, 0] = s
-    R[..., 1, 1] = c
-    R[..., 2, 2] = 1.0
-    return R
-
-
 def srs_fk(geom: SrsGeometry, q: npt.ArrayLike) -> np.ndarray:
     """Tool pose(s) ``T_base_tool`` (..., 4, 4) of joint vectors ``q`` (..., 7) [rad], URDF convention."""
     q = np.asarray(q, dtype=float)
     if q.shape[-1:] != (7,):
         raise ConfigError(f"joint vectors must have shape (..., 7), got {q.shape}")
     z_offsets = (0.0, geom.d_bs, 0.0, geom.d_se, 0.0, geom.d_ew, 0.0)
-    Rz = _rz(q)
-    R = np.broadcast_to(np.eye(3), (*q.shape[:-1], 3, 3))
-    p = np.zeros((*q.shape[:-1], 3))
+    c, s = np.cos(q), np.sin(q)
+    batch = q.shape[:-1]
+    # Columns of the running rotation, each (..., 3); the fixed rotations are signed permutations.
+    cols = [np.broadcast_to(e, (*batch, 3)) for e in np.eye(3)]
+    p = np.zeros((*batch, 3))
     for i in range(7):
         if z_offsets[i] != 0.0:
-            p = p + z_offsets[i] * R[..., :, 2]
-        R = _mm(_mm(R, np.broadcast_to(_R_FIXED[i], R.shape)), Rz[..., i, :, :])
-    T = np.zeros((*q.shape[:-1], 4, 4))
-    T[..., :3, :3] = _mm(R, np.broadcast_to(geom.R_flange_tool, R.shape))
-    T[..., :3, 3] = p + geom.d_wt * R[..., :, 2]
+            p = p + z_offsets[i] * cols[2]
+        cols = [sign * cols[k] for k, sign in _FIXED_COLS[i]]
+        ci, si = c[..., i, None], s[..., i, None]
+        cols = [ci * cols[0] + si * cols[1], ci * cols[1] - si * cols[0], cols[2]]
+    R = np.stack(cols, axis=-1)
+    T = np.zeros((*batch, 4, 4))
+    T[..., :3, :3] = R if np.array_equal(geom.R_flange_tool, np.eye(3)) else R @ geom.R_flange_tool
+    T[..., :3, 3] = p + geom.d_wt * cols[2]
     T[..., 3, 3] = 1.0
     return T
 

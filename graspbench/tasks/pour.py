@@ -5,11 +5,14 @@ elsewhere. At the goal P is held above R with its main axis 0° to −30° below
 its opening over R. Algorithm 3 places N poses around R at θ_i = 2π·i/N, tangent to R's rim, at
 radius r_m = R.radius/2 + P.radius from R's axis and at height R.height + δ over R's bottom.
 
-Our reading of the geometry (the paper gives the hand frame, not P's): the centre of P's opening
-sits at that point, P's main axis (bottom → opening) points towards R's axis and is tilted down
-by the tilt angle, so P's opening is over R and P's body outside. P's frame x axis is the upward
-normal of its main axis in the vertical plane and y completes the frame, which makes P's own
-frame orthonormal and its roll fixed; the grasps around P's axis provide the hand's variety.
+Our reading of the geometry (the paper gives the hand frame, not P's): P's main axis (bottom →
+opening) points towards R's axis, tilted down by the tilt angle α, so that P's opening is over R
+and P's body outside; the point of P's axis that lies P.radius behind the centre of its opening
+is at the horizontal distance r_m from R's axis when P is horizontal, i.e. the opening's centre is
+at r_m − P.radius·cos α (= R.radius/2 for α = 0, half way between R's axis and its rim); and the
+lowest point of P's opening is δ above R's rim (the opening's centre at R.height + δ + P.radius·cos α),
+so nothing dips into R. P's frame x axis is the upward normal of its main axis in the vertical
+plane, which fixes P's roll; the grasps around P's axis provide the hand's variety.
 """
 
 from __future__ import annotations
@@ -49,7 +52,7 @@ def pour_poses(
         poured_radius: P.radius [m]. poured_height: P.height (bottom to opening) [m].
         n: Number N of angles θ_i = 2π·i/N around the receiver.
         tilts: Downward tilts of P's main axis below the horizontal, each in [0, π/6] [rad].
-        delta: Height δ of P's opening over the receiver's rim [m].
+        delta: Height δ of the lowest point of P's opening over the receiver's rim [m].
 
     Returns:
         ``(T_world_poured, theta, tilt)``: (N·T, 4, 4) poses of P's frame (bottom centre, z along
@@ -77,7 +80,8 @@ def pour_poses(
     th, ti = th.ravel(), ti.ravel()
     radial = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], axis=-1)
     up = np.array([0.0, 0.0, 1.0])
-    opening = c + r_m * radial + (receiver_height + delta) * up
+    cos_t = np.cos(ti)[:, None]
+    opening = c + (r_m - poured_radius * cos_t) * radial + (receiver_height + delta + poured_radius * cos_t) * up
     z_axis = -np.cos(ti)[:, None] * radial - np.sin(ti)[:, None] * up  # towards R, tilted down
     x_axis = -np.sin(ti)[:, None] * radial + np.cos(ti)[:, None] * up  # upward normal of z
     y_axis = np.cross(z_axis, x_axis)

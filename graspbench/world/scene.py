@@ -266,6 +266,7 @@ class World:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise AssetError(f"scene for object {world.object!r} does not compile: {first}") from exc
         self.data = mujoco.MjData(self.model)
+        self._probe_data = mujoco.MjData(self.model)
         self.version = 0
         m = self.model
         self.object_model: ObjectModel = load_object(world.object)
@@ -342,6 +343,36 @@ class World:
     def mocap_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Copies of the mocap positions and quaternions (for batched evaluation)."""
         return self.data.mocap_pos.copy(), self.data.mocap_quat.copy()
+
+    def object_collides(self, T_world_object: npt.ArrayLike) -> bool:
+        """True if the object at this pose would touch the environment (table, fixture, receiver).
+
+        Used to discard goal poses that no grasp could ever realise. The robot is ignored.
+        """
+        m = self.model
+        d = self._probe_data
+        d.qpos[:] = self.data.qpos
+        d.mocap_pos[:] = self.data.mocap_pos
+        d.mocap_quat[:] = self.data.mocap_quat
+        T = spatial.validate_T(T_world_object)
+        d.mocap_pos[self.object_mocap] = T[:3, 3]
+        d.mocap_quat[self.object_mocap] = spatial.R_to_quat(T[:3, :3])
+        ids = self.object_geom_ids
+        saved = m.geom_contype[ids].copy(), m.geom_conaffinity[ids].copy()
+        try:
+            m.geom_contype[ids] = ROBOT_BITS[0]
+            m.geom_conaffinity[ids] = ROBOT_BITS[1]
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+        finally:
+            m.geom_contype[ids], m.geom_conaffinity[ids] = saved
+        obj_body = m.body("object").id
+        for c in d.contact[: d.ncon]:
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            other = b2 if b1 == obj_body else b1 if b2 == obj_body else -1
+            if other >= 0 and m.geom_contype[c.geom2 if b1 == obj_body else c.geom1] == ENV_BITS[0]:
+                return True
+        return False
 
     # ----------------------------------------------------------------- held object
     def attach(self, T_object_hand: npt.ArrayLike) -> None:

@@ -1,0 +1,42 @@
+# graspbench: the paper's two studies on the embedded defaults.
+# Run `graspbench` for both studies, `graspbench +experiment=paper_pour` for one,
+# `graspbench +experiment=smoke` for a seconds-long check. Any value can be overridden:
+#   graspbench +experiment=paper_pour trials=50 planner=rrt executor.workers=2
+defaults:
+  - graspbench_schema
+  - robot: lwa4
+  - scene: tabletop
+  - task: tabletop
+  - planner: rrtconnect
+  - metric: m_ag
+  - executor: local
+  - object: null
+  - _self_
+
+name: paper
+trials: 250
+seed: 0
+selections: [start, goal, avg, worst, random]
+studies:
+  - task: pick_place
+    variant: on_table
+    objects: [master_chef_can, green_plushie, pringles, soft_scrub, sun_maid, yellow_cone]
+    receivers: []
+  - task: pour
+    variant: pour
+    objects: [pringles, white_cup, soft_scrub]
+    receivers: [red_cup, red_plate, red_bowl]
+output:
+  run_dir: runs/${name}
+  report_dir: results/${name}
+  progress: true
+
+hydra:
+  run:
+    dir: ${output.run_dir}
+  sweep:
+    dir: runs/multirun/${name}
+    subdir: ${hydra.job.num}
+  output_subdir: hydra
+  job:
+    chdir: false

@@ -1,0 +1,12 @@
+# OMPL RRT, the planner of the paper.
+name: RRT
+time_limit_s: 2.0
+simplify: true
+resolution: 0.01
+validate_step_rad: 0.02
+pregrasp_distance: 0.10
+lift_height: 0.10
+psi_step_deg: 10.0
+max_goal_configs: 8
+pour_tilt_deg: 0.0          # extra tilt beyond the pouring pose [deg] (0: the paper's task)
+return_home: true

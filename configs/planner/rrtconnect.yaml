@@ -1,0 +1,12 @@
+# OMPL RRTConnect in joint space (the default: fast and bidirectional).
+name: RRTConnect
+time_limit_s: 1.0
+simplify: true
+resolution: 0.01
+validate_step_rad: 0.02
+pregrasp_distance: 0.10
+lift_height: 0.10
+psi_step_deg: 10.0
+max_goal_configs: 8
+pour_tilt_deg: 0.0          # extra tilt beyond the pouring pose [deg] (0: the paper's task)
+return_home: true

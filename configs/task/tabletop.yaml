@@ -1,0 +1,17 @@
+# Sampling of random task instances on the table (lengths [m]).
+pick_place:
+  region_x: [0.35, 0.80]
+  region_y: [-0.70, 0.15]
+  min_separation: 0.20
+  edge_margin: 0.08
+  goal_yaw_steps: 8        # N of the paper's Algorithm 1
+  max_resample: 50
+pour:
+  region_x: [0.35, 0.80]
+  region_y: [-0.70, 0.15]
+  min_separation: 0.25
+  edge_margin: 0.10
+  n_guesses: 16            # N of the paper's Algorithm 3
+  tilts_deg: [0.0, 15.0, 30.0]
+  delta: 0.03
+  max_resample: 50

@@ -1,0 +1,423 @@
+"""Append-only record store of a study's run folder.
+
+A run folder holds:
+
+* ``meta.json``: the study settings, written when the folder is created; reopening the folder with
+  different settings is refused, so one folder always holds one study.
+* ``records.jsonl``: one JSON line per finished trial, ``{"key": {...}, "rows": [...]}``. A trial's rows
+  land in a single ``write`` followed by ``flush`` and ``os.fsync``, so after a crash or a kill the file
+  holds whole trials plus at most one half-written last line. That line is ignored when the folder is
+  read and cut off before the next append, so a trial is never recorded twice or half.
+* ``records.csv`` and ``records.parquet``: tables written by :meth:`RecordStore.export`.
+
+Rows are flat (one per trial × selection) with the units in the column names; see
+:data:`RECORD_COLUMNS`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import os
+import tempfile
+import warnings
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from graspbench.errors import ConfigError
+
+try:  # POSIX advisory locks keep two writers out of one folder; elsewhere the lock is skipped.
+    import fcntl
+except ImportError:  # pragma: no cover - non-POSIX
+    fcntl = None  # type: ignore[assignment]
+
+KEY_COLUMNS: tuple[str, ...] = ("task", "variant", "object", "receiver", "trial", "seed")
+"""Columns identifying one trial."""
+
+RECORD_COLUMNS: tuple[str, ...] = (
+    "task",  # task name, e.g. "pick_place" | "pour"
+    "variant",  # task variant, e.g. "on_table"
+    "object",  # manipulated object name
+    "receiver",  # receiving object name (pouring), missing otherwise
+    "trial",  # trial index within the study
+    "seed",  # study seed
+    "selection",  # grasp selection rule: start | goal | avg | worst | random (missing on error rows)
+    "grasp_id",  # index of the selected grasp in the candidate set (missing when none was selected)
+    "success",  # the selected grasp gave a complete plan of every segment
+    "failure_reason",  # why it failed (no_ik_start, plan_timeout:<segment>, error, ...); missing on success
+    "hand_disp_m",  # path length of the grasp point along the whole task [m]
+    "plan_time_s",  # wall time planning the task for the chosen grasp [s]
+    "rank_time_s",  # wall time ranking the grasps [s]
+    "m_a_start",  # m_a of the selected grasp at the start pose [count]
+    "m_a_goal",  # m_a of the selected grasp at the goal pose [count]
+    "n_grasps",  # candidate grasps of the object [count]
+    "n_feasible",  # grasps with m_a > 0 at the start [count]
+    "n_checks",  # collision checks spent on the trial [count]
+    "segment_times_s",  # JSON object segment name -> planning time [s]
+    "error",  # "ExceptionType: message" when the trial raised, missing otherwise
+)
+"""Columns of a record row, in table order."""
+
+SELECTION_ORDER: tuple[str, ...] = ("start", "goal", "avg", "worst", "random")
+"""Order of the selections within a trial in :meth:`RecordStore.frame`; other names sort after them."""
+
+_STRING_COLUMNS = (
+    "task",
+    "variant",
+    "object",
+    "receiver",
+    "selection",
+    "failure_reason",
+    "segment_times_s",
+    "error",
+)
+_INT_COLUMNS = ("trial", "seed")
+_NULLABLE_INT_COLUMNS = ("grasp_id", "m_a_start", "m_a_goal", "n_grasps", "n_feasible", "n_checks")
+_FLOAT_COLUMNS = ("hand_disp_m", "plan_time_s", "rank_time_s")
+_BOOL_COLUMNS = ("success",)
+
+RECORDS_FILE = "records.jsonl"
+META_FILE = "meta.json"
+LOCK_FILE = ".lock"
+_FORMAT = "graspbench-records/1"
+
+
+def _plain(value: Any) -> Any:
+    """Turns numpy scalars/arrays, tuples, sets, paths and dataclasses into JSON values; NaN/inf → None."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is None or isinstance(value, bool | int | str):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, set | frozenset):
+        return sorted((_plain(v) for v in value), key=repr)
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return _plain(dataclasses.asdict(value))
+    raise TypeError(f"cannot store a value of type {type(value).__name__} in a record: {value!r:.80}")
+
+
+def _key_tuple(key: Mapping[str, Any]) -> tuple:
+    return tuple(key[c] for c in KEY_COLUMNS)
+
+
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _fsync_dir(path: Path) -> None:
+    with contextlib.suppress(OSError):  # not possible on every platform/filesystem
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+class RecordStore:
+    """The record log of one run folder: append whole trials, read them back as a table.
+
+    Only one process may write to a folder at a time (an advisory lock on ``.lock`` is taken at the
+    first append or :meth:`lock`); any number may read.
+
+    Args:
+        path: Run folder; created if missing.
+        settings: Study settings (JSON-able mapping). Written to ``meta.json`` when the folder is new;
+            when the folder exists they must equal the stored ones. ``None`` skips the check.
+        read_only: Open an existing folder for reading only (no writability check, no appends).
+
+    Raises:
+        ConfigError: The folder cannot be created or written, holds a different study, or is corrupt.
+    """
+
+    def __init__(
+        self, path: Path | str, settings: Mapping[str, Any] | None = None, *, read_only: bool = False
+    ) -> None:
+        self.path = Path(path)
+        self.read_only = read_only
+        self._records_path = self.path / RECORDS_FILE
+        self._lock_fd: int | None = None
+        self._entries: list[dict[str, Any]] = []
+        self._done: set[tuple] = set()
+        self._good_size = 0  # bytes of records.jsonl made of whole lines
+        if read_only:
+            if not self.path.is_dir():
+                raise ConfigError(f"run folder {self.path} does not exist")
+        else:
+            self._prepare_folder()
+        self._settings = self._check_meta(settings)
+        self._load()
+
+    # -- set-up -----------------------------------------------------------------------------------------
+
+    def _prepare_folder(self) -> None:
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            if not self.path.is_dir():
+                raise NotADirectoryError(self.path)
+            fd, probe = tempfile.mkstemp(dir=self.path, prefix=".probe.")
+            os.close(fd)
+            os.unlink(probe)
+            if not self._records_path.exists():
+                self._records_path.touch()
+                _fsync_dir(self.path)
+        except OSError as exc:
+            reason = exc.strerror or type(exc).__name__
+            raise ConfigError(f"run folder {self.path} is not writable: {reason}") from None
+
+    def _check_meta(self, settings: Mapping[str, Any] | None) -> dict[str, Any] | None:
+        meta_path = self.path / META_FILE
+        stored: dict[str, Any] | None = None
+        if meta_path.exists():
+            try:
+                stored = json.loads(meta_path.read_text())["settings"]
+            except (ValueError, KeyError, TypeError):
+                raise ConfigError(f"run folder {self.path} has a corrupt {META_FILE}") from None
+        if settings is None:
+            return stored
+        try:
+            wanted = json.loads(json.dumps(_plain(dict(settings)), sort_keys=True, allow_nan=False))
+        except TypeError as exc:
+            raise ConfigError(f"study settings are not JSON-able: {exc}") from None
+        if stored is None:
+            if self._records_path.exists() and self._records_path.stat().st_size > 0:
+                raise ConfigError(
+                    f"run folder {self.path} holds records but no {META_FILE}; use a new folder"
+                )
+            if self.read_only:
+                return wanted
+            meta = {"format": _FORMAT, "settings": wanted}
+            _atomic_write_bytes(meta_path, (json.dumps(meta, indent=2, sort_keys=True) + "\n").encode())
+            _fsync_dir(self.path)
+            return wanted
+        if stored != wanted:
+            raise ConfigError(
+                f"run folder {self.path} holds a different study; use a new folder or --resume with the "
+                "same config"
+            )
+        return stored
+
+    def _load(self) -> None:
+        """Reads every whole line of records.jsonl; a half-written last line is left out."""
+        self._entries.clear()
+        self._done.clear()
+        if not self._records_path.exists():
+            self._good_size = 0
+            return
+        data = self._records_path.read_bytes()
+        end = data.rfind(b"\n") + 1  # whole lines end at a newline; the rest is an interrupted write
+        self._good_size = end
+        for lineno, line in enumerate(data[:end].splitlines(), start=1):
+            if not line.strip():
+                continue
+            try:
+                entry = json.loads(line)
+                key = _key_tuple(entry["key"])
+                rows = entry["rows"]
+            except (ValueError, KeyError, TypeError):
+                raise ConfigError(f"{self._records_path} line {lineno} is corrupt") from None
+            if key in self._done:
+                msg = f"{self._records_path}: trial {key} recorded twice; the first is kept"
+                warnings.warn(msg, stacklevel=3)
+                continue
+            self._done.add(key)
+            self._entries.append({"key": entry["key"], "rows": rows})
+
+    # -- writing ----------------------------------------------------------------------------------------
+
+    def lock(self) -> None:
+        """Makes this store the folder's single writer; cuts off a half-written last line.
+
+        Raises:
+            ConfigError: Another process writes to the folder, or the store is read-only.
+        """
+        if self.read_only:
+            raise ConfigError(f"run folder {self.path} was opened read-only")
+        if self._lock_fd is not None:
+            return
+        fd = os.open(self.path / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+        if fcntl is not None:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                raise ConfigError(f"run folder {self.path} is being written by another process") from None
+        self._lock_fd = fd
+        self._load()  # a previous writer may have appended since this store was opened
+        if self._records_path.stat().st_size != self._good_size:
+            with open(self._records_path, "r+b") as f:
+                f.truncate(self._good_size)
+                f.flush()
+                os.fsync(f.fileno())
+
+    def close(self) -> None:
+        """Releases the writer lock (the store can still be read)."""
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # closing the descriptor releases the flock
+            self._lock_fd = None
+
+    def __enter__(self) -> RecordStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):
+            self.close()
+
+    def encode(self, key: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> bytes:
+        """The JSON line :meth:`append` would write for a trial.
+
+        Args:
+            key: The trial's key, a mapping with every name of :data:`KEY_COLUMNS`.
+            rows: The trial's record rows; key columns may be left out (they are filled from ``key``).
+
+        Raises:
+            TypeError: A value cannot be stored (not a JSON scalar, numpy scalar, list or mapping).
+            ValueError: The key lacks a column, or a row contradicts the key.
+        """
+        missing = [c for c in KEY_COLUMNS if c not in key]
+        if missing:
+            raise ValueError(
+                f"trial key lacks {', '.join(missing)}; key columns are: {', '.join(KEY_COLUMNS)}"
+            )
+        plain_key = {c: _plain(key[c]) for c in KEY_COLUMNS}
+        plain_rows = []
+        for row in rows:
+            plain_row = {str(k): _plain(v) for k, v in row.items() if k != "segment_times_s"}
+            for c in KEY_COLUMNS:
+                if c in plain_row and plain_row[c] != plain_key[c]:
+                    raise ValueError(
+                        f"row {c}={plain_row[c]!r} contradicts its trial key {c}={plain_key[c]!r}"
+                    )
+            plain_row.update(plain_key)
+            if "segment_times_s" in row:
+                seg = row["segment_times_s"]
+                plain_row["segment_times_s"] = (
+                    seg if seg is None or isinstance(seg, str) else json.dumps(_plain(seg), allow_nan=False)
+                )
+            plain_rows.append(plain_row)
+        line = json.dumps({"key": plain_key, "rows": plain_rows}, allow_nan=False, separators=(",", ":"))
+        return (line + "\n").encode()
+
+    def append(self, key: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> None:
+        """Records one finished trial: one line, written, flushed and fsync'ed.
+
+        Raises:
+            ConfigError: The trial is already recorded, or another process writes to the folder.
+            TypeError, ValueError: As :meth:`encode`; nothing is written then.
+        """
+        data = self.encode(key, rows)
+        entry = json.loads(data)
+        k = _key_tuple(entry["key"])
+        if k in self._done:
+            raise ConfigError(f"trial {k} is already recorded in {self.path}")
+        self.lock()
+        with open(self._records_path, "ab") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        self._good_size += len(data)
+        self._done.add(k)
+        self._entries.append(entry)
+
+    # -- reading ----------------------------------------------------------------------------------------
+
+    @property
+    def settings(self) -> dict[str, Any] | None:
+        """The study settings stored in meta.json (None if the folder has none)."""
+        return self._settings
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def done_keys(self) -> set[tuple]:
+        """Keys (tuples in :data:`KEY_COLUMNS` order) of the recorded trials."""
+        return set(self._done)
+
+    def frame(self) -> pd.DataFrame:
+        """All rows as a table with :data:`RECORD_COLUMNS` (then any extra columns, sorted by name).
+
+        Sorted by the key columns, then by selection (:data:`SELECTION_ORDER`), so the table does not
+        depend on the order trials finished in. dtypes: strings ``string``, ``trial``/``seed`` int64,
+        counts and ``grasp_id`` nullable ``Int64`` (missing where nothing was selected), times and
+        displacement float64 (NaN when missing), ``success`` bool.
+        """
+        records = []
+        for entry in self._entries:
+            for i, row in enumerate(entry["rows"]):
+                records.append({**row, "_row": i})
+        df = pd.DataFrame.from_records(records) if records else pd.DataFrame()
+        extras = sorted(c for c in df.columns if c not in RECORD_COLUMNS and c != "_row")
+        df = df.reindex(columns=[*RECORD_COLUMNS, *extras, "_row"])
+        for c in _STRING_COLUMNS:
+            df[c] = df[c].astype("string")
+        for c in _INT_COLUMNS:
+            df[c] = df[c].astype("int64")
+        for c in _NULLABLE_INT_COLUMNS:
+            df[c] = df[c].astype("Int64")
+        for c in _FLOAT_COLUMNS:
+            df[c] = pd.to_numeric(df[c], errors="raise").astype("float64")
+        for c in _BOOL_COLUMNS:
+            df[c] = df[c].astype("boolean").fillna(False).astype(bool)
+        rank = {s: i for i, s in enumerate(SELECTION_ORDER)}
+        sel = df["selection"]
+        df["_sel_rank"] = sel.map(rank, na_action="ignore").astype("float64").fillna(len(rank))
+        df["_sel_rank"] = df["_sel_rank"].where(sel.notna(), -1.0)  # an error row comes first
+        df["_sel_name"] = sel.fillna("")
+        order = [*KEY_COLUMNS, "_sel_rank", "_sel_name", "_row"]
+        df = df.sort_values(order, na_position="first", kind="stable")
+        return df.drop(columns=["_row", "_sel_rank", "_sel_name"]).reset_index(drop=True)
+
+    def export(self, folder: Path | str | None = None) -> tuple[Path, Path]:
+        """Writes ``records.csv`` and ``records.parquet`` (each atomically: temp file + ``os.replace``).
+
+        Args:
+            folder: Where to write them; the run folder by default.
+
+        Returns:
+            The paths of the CSV and the Parquet file.
+        """
+        out = Path(folder) if folder is not None else self.path
+        out.mkdir(parents=True, exist_ok=True)
+        df = self.frame()
+        csv_path, parquet_path = out / "records.csv", out / "records.parquet"
+        _atomic_write_bytes(csv_path, df.to_csv(index=False).encode())
+        fd, tmp = tempfile.mkstemp(dir=out, prefix=".records.parquet.", suffix=".tmp")
+        os.close(fd)
+        try:
+            df.to_parquet(tmp, engine="pyarrow", index=False)
+            with open(tmp, "rb") as f:
+                os.fsync(f.fileno())
+            os.replace(tmp, parquet_path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+        _fsync_dir(out)
+        return csv_path, parquet_path

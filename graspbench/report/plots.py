@@ -1,0 +1,221 @@
+"""Plots of a study: success per object and selection, hand displacement and plan time per selection.
+
+Figures are drawn with matplotlib's object API on the Agg canvas (no pyplot state, no display) and
+saved atomically (temporary file + ``os.replace``). The paper's figures are drawn as black diamonds.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from graspbench.report.tables import (
+    GROUP_KEYS,
+    POUR_TABLES,
+    SELECTIONS,
+    TASKS,
+    display_name,
+    group_sort_key,
+    load_paper_tables,
+    prepare_records,
+    summary,
+)
+
+COLORS: dict[str, str] = {
+    "start": "tab:orange",
+    "goal": "tab:green",
+    "avg": "tab:blue",
+    "worst": "tab:red",
+    "random": "tab:gray",
+}
+TASK_TITLES: dict[str, str] = {"pick_place": "Pick-and-place", "pour": "Pouring"}
+PAPER_MARKER: dict[str, object] = {"marker": "D", "color": "black", "markersize": 4, "linestyle": "none"}
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    FigureCanvasAgg(fig)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format="png", dpi=120, bbox_inches="tight")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _paper_value(paper: pd.DataFrame, row: pd.Series, metric: str) -> float:
+    """The paper's figure for one summary row (NaN if the paper has none)."""
+    if row["task"] == "pick_place":
+        if row["variant"] != "on_table":
+            return np.nan
+        table, sel = ("II", "worst") if row["selection"] == "worst" else ("I", row["selection"])
+    else:
+        table, sel = POUR_TABLES.get(row["receiver"], ""), row["selection"]
+    hit = paper[
+        (paper["table"] == table)
+        & (paper["object"] == row["object"])
+        & (paper["receiver"] == row["receiver"])
+        & (paper["selection"] == sel)
+    ]
+    return float(hit.iloc[0][metric]) if not hit.empty else np.nan
+
+
+def _selections(summ: pd.DataFrame) -> list[str]:
+    present = set(summ["selection"])
+    return [s for s in SELECTIONS if s in present] + sorted(present - set(SELECTIONS))
+
+
+def _empty_panel(ax: object, title: str) -> None:
+    ax.set_title(title)  # type: ignore[attr-defined]
+    ax.text(0.5, 0.5, "no records", ha="center", va="center", transform=ax.transAxes)  # type: ignore[attr-defined]
+    ax.set_xticks([])  # type: ignore[attr-defined]
+    ax.set_yticks([])  # type: ignore[attr-defined]
+
+
+def _group_label(key: tuple[str, ...], variants: int) -> str:
+    task, variant, obj, receiver = key
+    label = display_name(obj)
+    if task == "pour":
+        return f"{label}\n→ {display_name(receiver).lower()}"
+    return f"{label}\n({variant})" if variants > 1 else label
+
+
+def plot_success_by_object(records: pd.DataFrame, path: Path, paper: pd.DataFrame | None = None) -> Path:
+    """Success rate with Wilson 95% intervals per object and selection; one panel per task.
+
+    Args:
+        records: One row per trial × selection.
+        path: PNG file to write.
+        paper: Published figures; loaded by default.
+
+    Returns:
+        ``path``.
+    """
+    paper = load_paper_tables() if paper is None else paper
+    summ = summary(prepare_records(records))
+    tasks = [t for t in TASKS if t in set(summ["task"])] or list(TASKS)
+    sizes = [max(1, summ[summ["task"] == t][list(GROUP_KEYS)].drop_duplicates().shape[0]) for t in tasks]
+    fig = Figure(figsize=(max(6.0, 1.1 * sum(sizes) + 2.0), 4.2))
+    axes = fig.subplots(1, len(tasks), squeeze=False, width_ratios=sizes)[0]
+    for ax, task in zip(axes, tasks, strict=True):
+        part = summ[summ["task"] == task]
+        if part.empty:
+            _empty_panel(ax, TASK_TITLES.get(task, task))
+            continue
+        groups = sorted(
+            {tuple(r) for r in part[list(GROUP_KEYS)].itertuples(index=False)}, key=group_sort_key
+        )
+        sels = _selections(part)
+        width = 0.8 / len(sels)
+        n_variants = part["variant"].nunique()
+        paper_drawn = False
+        for j, sel in enumerate(sels):
+            x, y, lo, hi, ref = [], [], [], [], []
+            for i, g in enumerate(groups):
+                hit = part[
+                    (part["variant"] == g[1])
+                    & (part["object"] == g[2])
+                    & (part["receiver"] == g[3])
+                    & (part["selection"] == sel)
+                ]
+                if hit.empty:
+                    continue
+                row = hit.iloc[0]
+                x.append(i - 0.4 + width * (j + 0.5))
+                y.append(row["success_rate"])
+                lo.append(row["success_rate"] - row["success_low"])
+                hi.append(row["success_high"] - row["success_rate"])
+                ref.append(_paper_value(paper, row, "success"))
+            ax.errorbar(
+                x, y, yerr=[lo, hi], fmt="o", color=COLORS.get(sel, "tab:purple"), capsize=3, label=sel
+            )
+            ref_arr = np.asarray(ref, dtype=float)
+            if np.isfinite(ref_arr).any():
+                ax.plot(np.asarray(x), ref_arr, label=None if paper_drawn else "paper", **PAPER_MARKER)
+                paper_drawn = True
+        ax.set_xticks(range(len(groups)))
+        ax.set_xticklabels([_group_label(g, n_variants) for g in groups], fontsize=8)
+        ax.set_ylim(-0.02, 1.05)
+        ax.set_ylabel("success rate")
+        ax.set_title(TASK_TITLES.get(task, task))
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle("Success per object and selection (Wilson 95% intervals)", fontsize=10)
+    return _save(fig, path)
+
+
+def plot_disp_time(records: pd.DataFrame, path: Path, paper: pd.DataFrame | None = None) -> Path:
+    """Hand displacement and plan time per selection over successful trials (box plots); one column per task.
+
+    Our means are white dots; the paper's mean over the same objects (and receivers) black diamonds.
+
+    Args:
+        records: One row per trial × selection.
+        path: PNG file to write.
+        paper: Published figures; loaded by default.
+
+    Returns:
+        ``path``.
+    """
+    paper = load_paper_tables() if paper is None else paper
+    df = prepare_records(records)
+    summ = summary(df)
+    ok = df[df["success"]]
+    tasks = [t for t in TASKS if t in set(df["task"])] or list(TASKS)
+    metrics = [("hand_disp_m", "hand displacement [m]"), ("plan_time_s", "plan time [s]")]
+    fig = Figure(figsize=(4.2 * len(tasks) + 0.5, 6.5))
+    axes = fig.subplots(len(metrics), len(tasks), squeeze=False)
+    for c, task in enumerate(tasks):
+        part_summ = summ[summ["task"] == task]
+        sels = _selections(part_summ) if not part_summ.empty else []
+        for r, (metric, label) in enumerate(metrics):
+            ax = axes[r][c]
+            title = f"{TASK_TITLES.get(task, task)}: {label.split(' [')[0]}"
+            data = [
+                ok[(ok["task"] == task) & (ok["selection"] == s)][metric].dropna().to_numpy() for s in sels
+            ]
+            if not any(len(d) for d in data):
+                _empty_panel(ax, title)
+                continue
+            positions = np.arange(1, len(sels) + 1)
+            kept = [(p, d) for p, d in zip(positions, data, strict=True) if len(d)]
+            box = ax.boxplot(
+                [d for _, d in kept],
+                positions=[p for p, _ in kept],
+                widths=0.5,
+                showfliers=False,
+                patch_artist=True,
+                medianprops={"color": "black"},
+            )
+            for patch, (p, _) in zip(box["boxes"], kept, strict=True):
+                patch.set_facecolor(COLORS.get(sels[p - 1], "tab:purple"))
+                patch.set_alpha(0.5)
+            ax.plot(
+                [p for p, _ in kept], [float(np.mean(d)) for _, d in kept], "o", color="white", mec="black"
+            )
+            refs = []
+            for sel in sels:
+                rows = part_summ[part_summ["selection"] == sel]
+                vals = np.array([_paper_value(paper, row, metric) for _, row in rows.iterrows()], dtype=float)
+                refs.append(float(np.mean(vals[np.isfinite(vals)])) if np.isfinite(vals).any() else np.nan)
+            if np.isfinite(refs).any():
+                ax.plot(positions, refs, label="paper", **PAPER_MARKER)
+                ax.legend(fontsize=7)
+            ax.set_xticks(positions)
+            ax.set_xticklabels(sels)
+            ax.set_ylabel(label)
+            ax.set_title(title, fontsize=9)
+            ax.grid(axis="y", alpha=0.3)
+    fig.suptitle("Over successful trials (box: quartiles, dot: mean)", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -1,0 +1,177 @@
+"""Tests of the append-only record store."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from graspbench.errors import ConfigError
+from graspbench.experiment.store import KEY_COLUMNS, RECORD_COLUMNS, RecordStore
+
+SETTINGS = {"study": "toy", "trials": 3, "objects": ["mug", "can"], "budget_s": 2.5}
+SELECTIONS = ("start", "goal", "avg", "worst", "random")
+
+
+def key(obj: str = "mug", trial: int = 0, receiver: str | None = None) -> dict:
+    return {
+        "task": "pick_place",
+        "variant": "on_table",
+        "object": obj,
+        "receiver": receiver,
+        "trial": trial,
+        "seed": 7,
+    }
+
+
+def rows(k: dict, selections=SELECTIONS) -> list[dict]:
+    rng = np.random.default_rng([k["trial"], len(k["object"])])
+    out = []
+    for sel in selections:
+        ok = bool(rng.random() < 0.7)
+        out.append(
+            {
+                "selection": sel,
+                "grasp_id": np.int64(rng.integers(0, 40)),
+                "success": np.bool_(ok),
+                "failure_reason": None if ok else "plan_timeout:transfer",
+                "hand_disp_m": np.float64(rng.random()) if ok else float("nan"),
+                "plan_time_s": float(rng.random()),
+                "rank_time_s": 0.01,
+                "m_a_start": int(rng.integers(1, 200)),
+                "m_a_goal": int(rng.integers(0, 200)),
+                "n_grasps": 40,
+                "n_feasible": 31,
+                "n_checks": 12345,
+                "segment_times_s": {"pick": 0.1, "transfer": 0.2},
+            }
+        )
+    return out
+
+
+def test_append_reopen_done_keys(tmp_path: Path) -> None:
+    store = RecordStore(tmp_path / "run", SETTINGS)
+    assert store.done_keys() == set()
+    for t in range(3):
+        store.append(key(trial=t), rows(key(trial=t)))
+    store.close()
+    again = RecordStore(tmp_path / "run", SETTINGS)
+    expect = {tuple(key(trial=t)[c] for c in KEY_COLUMNS) for t in range(3)}
+    assert again.done_keys() == expect
+    assert len(again) == 3
+    assert len(again.frame()) == 15
+    with pytest.raises(ConfigError, match="already recorded"):
+        again.append(key(trial=1), rows(key(trial=1)))
+    lines = (tmp_path / "run" / "records.jsonl").read_text().splitlines()
+    assert len(lines) == 3
+    assert set(json.loads(lines[0])) == {"key", "rows"}
+
+
+def test_half_written_last_line_is_ignored_then_cut(tmp_path: Path) -> None:
+    folder = tmp_path / "run"
+    store = RecordStore(folder, SETTINGS)
+    store.append(key(trial=0), rows(key(trial=0)))
+    store.close()
+    line = store.encode(key(trial=1), rows(key(trial=1)))
+    with open(folder / "records.jsonl", "ab") as f:  # a kill in the middle of a write
+        f.write(line[: len(line) // 2])
+    reader = RecordStore(folder, read_only=True)
+    assert len(reader) == 1  # the half trial is not there, and reading does not touch the file
+    writer = RecordStore(folder, SETTINGS)
+    assert writer.done_keys() == reader.done_keys()
+    writer.append(key(trial=1), rows(key(trial=1)))
+    writer.append(key(trial=2), rows(key(trial=2)))
+    writer.close()
+    lines = (folder / "records.jsonl").read_bytes().splitlines()
+    assert [json.loads(ln)["key"]["trial"] for ln in lines] == [0, 1, 2]
+    final = RecordStore(folder, SETTINGS)
+    assert len(final) == 3
+    pd.testing.assert_frame_equal(final.frame(), writer.frame())
+
+
+def test_frame_columns_dtypes_and_order(tmp_path: Path) -> None:
+    store = RecordStore(tmp_path, SETTINGS)
+    ks = [key("mug", 1), key("can", 0, receiver="bowl"), key("mug", 0), key("can", 0)]
+    for k in ks:  # trials finish in any order, selections come in any order
+        store.append(k, rows(k, selections=SELECTIONS[::-1]))
+    store.append(key("box", 0), [{"selection": None, "success": False, "failure_reason": "error",
+                                  "error": "RuntimeError: boom"}])  # fmt: skip
+    df = store.frame()
+    assert tuple(df.columns) == RECORD_COLUMNS
+    assert df["success"].dtype == bool
+    for c in ("hand_disp_m", "plan_time_s", "rank_time_s"):
+        assert df[c].dtype == np.float64
+    for c in ("trial", "seed"):
+        assert df[c].dtype == np.int64
+    for c in ("grasp_id", "m_a_start", "n_checks"):
+        assert df[c].dtype == "Int64"
+    assert df["task"].dtype == "string"
+    # sorted by key (missing receiver first), then selection order
+    assert list(df["object"].iloc[[0, 1, 6, 11, 16]]) == ["box", "can", "can", "mug", "mug"]
+    assert df["receiver"].iloc[1:6].isna().all() and (df["receiver"].iloc[6:11] == "bowl").all()
+    assert list(df["selection"].iloc[1:6]) == list(SELECTIONS)
+    assert list(df["trial"].iloc[11:]) == [0] * 5 + [1] * 5
+    err = df.iloc[0]
+    assert err["error"] == "RuntimeError: boom" and not err["success"] and pd.isna(err["grasp_id"])
+    assert np.isnan(df.loc[df["failure_reason"].notna() & (df["object"] != "box"), "hand_disp_m"]).all()
+    assert json.loads(df["segment_times_s"].iloc[1]) == {"pick": 0.1, "transfer": 0.2}
+
+
+def test_export_csv_and_parquet(tmp_path: Path) -> None:
+    store = RecordStore(tmp_path, SETTINGS)
+    for t in range(2):
+        store.append(key(trial=t), rows(key(trial=t)))
+    csv_path, parquet_path = store.export()
+    assert csv_path == tmp_path / "records.csv" and parquet_path == tmp_path / "records.parquet"
+    pd.testing.assert_frame_equal(pd.read_parquet(parquet_path), store.frame())
+    csv = pd.read_csv(csv_path)
+    assert tuple(csv.columns) == RECORD_COLUMNS and len(csv) == 10
+    np.testing.assert_allclose(csv["plan_time_s"], store.frame()["plan_time_s"], rtol=1e-15)
+    assert not list(tmp_path.glob(".*tmp"))  # no temp files left behind
+
+
+def test_settings_must_match(tmp_path: Path) -> None:
+    store = RecordStore(tmp_path, SETTINGS)
+    store.append(key(), rows(key()))
+    store.close()
+    same = RecordStore(tmp_path, {**SETTINGS, "objects": ("mug", "can")})  # tuple == list once stored
+    assert len(same) == 1 and same.settings == json.loads(json.dumps(SETTINGS, sort_keys=True))
+    same.close()
+    with pytest.raises(ConfigError, match="holds a different study; use a new folder or --resume"):
+        RecordStore(tmp_path, {**SETTINGS, "trials": 4})
+    assert len(RecordStore(tmp_path)) == 1  # no settings given: no check
+
+
+def test_unwritable_folder_is_a_config_error(tmp_path: Path) -> None:
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("x")
+    with pytest.raises(ConfigError, match="not writable") as info:
+        RecordStore(blocker / "run", SETTINGS)
+    assert "\n" not in str(info.value)
+    with pytest.raises(ConfigError, match="does not exist"):
+        RecordStore(tmp_path / "missing", read_only=True)
+
+
+def test_one_writer_per_folder(tmp_path: Path) -> None:
+    first = RecordStore(tmp_path, SETTINGS)
+    first.append(key(), rows(key()))
+    second = RecordStore(tmp_path, SETTINGS)
+    with pytest.raises(ConfigError, match="another process"):
+        second.append(key(trial=1), rows(key(trial=1)))
+    first.close()
+    second.append(key(trial=1), rows(key(trial=1)))
+    assert len(second) == 2
+
+
+def test_bad_rows_are_refused_without_writing(tmp_path: Path) -> None:
+    store = RecordStore(tmp_path, SETTINGS)
+    with pytest.raises(TypeError, match="cannot store"):
+        store.append(key(), [{"selection": "start", "grasp_id": object()}])
+    with pytest.raises(ValueError, match="contradicts"):
+        store.append(key(), [{"selection": "start", "trial": 5}])
+    with pytest.raises(ValueError, match="lacks seed"):
+        store.append({c: v for c, v in key().items() if c != "seed"}, rows(key()))
+    assert (tmp_path / "records.jsonl").read_bytes() == b"" and len(store) == 0
