@@ -110,6 +110,59 @@ def run_from_config(cfg: Any) -> int:
     return 1 if summary.n_errors and summary.n_errors == summary.n_run and summary.n_run > 0 else 0
 
 
+def _one_line(exc: BaseException) -> str:
+    """A Hydra/OmegaConf composition error condensed to one line."""
+    text = str(exc)
+    cause = exc.__cause__ or exc.__context__
+    if cause is not None and str(cause) and str(cause) not in text:
+        text += "\n" + str(cause)
+    lines = [ln.strip() for ln in text.splitlines()]
+    keep: list[str] = []
+    options: list[str] = []
+    in_options = False
+    for ln in lines:
+        if not ln or ln.startswith(
+            ("Config search path", "provider=", "Set the environment variable", "full_key:", "object_type=")
+        ):
+            in_options = False
+            continue
+        if ln.startswith("Available options"):
+            in_options = True
+            keep.append(ln.rstrip(":"))
+            continue
+        if in_options:
+            options.append(ln)
+            continue
+        keep.append(ln)
+    msg = "; ".join(k.rstrip(".") for k in keep) if keep else type(exc).__name__
+    if options:
+        msg += ": " + ", ".join(options)
+    return msg
+
+
+def precheck(overrides: list[str]) -> None:
+    """Compose the config once, outside Hydra's runner, to report bad input in one line.
+
+    Raises:
+        GraspbenchError: with the condensed Hydra/OmegaConf message.
+    """
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from graspbench.paths import configs_dir
+
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(configs_dir()), version_base="1.3"):
+            compose("config", overrides=overrides)
+    except GraspbenchError:
+        raise
+    except Exception as exc:
+        raise GraspbenchError(_one_line(exc)) from exc
+    finally:
+        GlobalHydra.instance().clear()
+
+
 def main() -> None:
     """``graspbench``: the Hydra entry point."""
     import hydra
@@ -118,6 +171,13 @@ def main() -> None:
     from graspbench.paths import configs_dir
 
     register_schema()
+    args = sys.argv[1:]
+    # Plain runs (no Hydra flags, no sweeps) are composed once first for one-line errors.
+    if not any(a.startswith("-") for a in args) and not any(a.startswith("hydra") for a in args):
+        try:
+            precheck(args)
+        except GraspbenchError as exc:
+            _fail(str(exc))
 
     @hydra.main(version_base="1.3", config_path=str(configs_dir()), config_name="config")
     def _app(cfg: Any) -> None:

@@ -71,7 +71,7 @@ class PlannerConf:
     name: str = "RRTConnect"
     time_limit_s: float = 1.0
     simplify: bool = True
-    resolution: float = 0.01
+    resolution: float = 0.005
     validate_step_rad: float = 0.02
     pregrasp_distance: float = 0.10
     lift_height: float = 0.10

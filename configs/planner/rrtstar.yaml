@@ -2,7 +2,7 @@
 name: RRTstar
 time_limit_s: 0.5
 simplify: true
-resolution: 0.01
+resolution: 0.005          # OMPL motion-check resolution (fraction of the joint-space extent, ~0.07 rad)
 validate_step_rad: 0.02
 pregrasp_distance: 0.10
 lift_height: 0.10

@@ -306,7 +306,7 @@ def _solve(
 
     def state_valid(state: object) -> bool:
         checker.n += 1
-        return bool(is_valid(np.array(state[0:dof])))  # type: ignore[index]
+        return bool(is_valid(state[0:dof]))  # type: ignore[index]
 
     ss.setStateValidityChecker(state_valid)
     si = ss.getSpaceInformation()

@@ -50,7 +50,7 @@ class PlannerConfig:
     planner: str = "RRTConnect"
     time_limit_s: float = 1.0
     simplify: bool = True
-    resolution: float = 0.01
+    resolution: float = 0.005
     validate_step_rad: float = 0.02
     pregrasp_distance: float = 0.10
     lift_height: float = 0.10
@@ -162,10 +162,9 @@ class TaskPlanner:
         self.psi = psi_grid(np.deg2rad(cfg.psi_step_deg))
         self.bounds = arm.joint_limits
         self._planner_name = {p.lower(): p for p in PLANNERS}[cfg.planner.lower()]
-        # OMPL's motion-check resolution is a fraction of the space's extent; make its steps no
-        # longer than the final re-validation step so that valid OMPL paths pass it.
         extent = float(np.linalg.norm(np.diff(self.bounds, axis=1)))
-        self._resolution = min(cfg.resolution, cfg.validate_step_rad / extent)
+        self._extent = extent
+        self._resolution = cfg.resolution
 
     # ------------------------------------------------------------------ helpers
     @staticmethod
@@ -180,19 +179,26 @@ class TaskPlanner:
         return path if bool(np.all(self.checker.free_mask(path))) else None
 
     def _plan_segment(self, name: str, qa: np.ndarray, qb: np.ndarray, seed: int) -> np.ndarray:
-        res = plan(
-            self.checker.is_free,
-            qa,
-            qb,
-            self.bounds,
-            planner=self._planner_name,
-            time_limit_s=self.cfg.time_limit_s,
-            seed=seed,
-            resolution=self._resolution,
-            simplify=self.cfg.simplify,
-            validate_step_rad=self.cfg.validate_step_rad,
-            free_mask=self.checker.free_mask,
-        )
+        # OMPL checks motions at its own (coarser) resolution; every path is then re-checked at
+        # validate_step_rad. A path that fails that check is planned again with OMPL's motion
+        # checks as fine as the re-check, so that what OMPL accepts also passes.
+        fine = self.cfg.validate_step_rad / self._extent
+        for resolution in (self._resolution, fine) if fine < self._resolution else (self._resolution,):
+            res = plan(
+                self.checker.is_free,
+                qa,
+                qb,
+                self.bounds,
+                planner=self._planner_name,
+                time_limit_s=self.cfg.time_limit_s,
+                seed=seed,
+                resolution=resolution,
+                simplify=self.cfg.simplify,
+                validate_step_rad=self.cfg.validate_step_rad,
+                free_mask=self.checker.free_mask,
+            )
+            if res.success or res.reason != "invalid_path":
+                break
         if not res.success:
             raise _Fail(f"{'plan_timeout' if res.reason in ('timeout', 'approximate') else res.reason}:{name}")
         return res.path

@@ -82,3 +82,56 @@ def render_default_scene(out: Path, object_name: str = "master_chef_can") -> Pat
     world.set_object_pose(spatial.translation([0.55, -0.35, settings.scene.table_top_z + settings.scene.clearance]))
     imgs = [render_world(world, q_home, cam) for cam in ("overview", "front")]
     return save_png(grid(imgs, 2), out)
+
+
+def render_trial(settings: object, key: object, out: Path, selections: Sequence[str] = ("avg", "worst")) -> Path:
+    """A PNG of one trial: for each selection, the arm at the grasp (start) and at the goal.
+
+    Rows are the selections (by default the best grasp by the averaged m_ag and the worst),
+    columns the start (grasping the object) and the goal (placing or pouring) states.
+    """
+    import zlib
+
+    from graspbench import metric
+    from graspbench.experiment.trial import _bench, sample_instance
+
+    arm, b = _bench(settings, key)  # type: ignore[arg-type]
+    inst = sample_instance(settings, key, arm, b)  # type: ignore[arg-type]
+    if inst is None:
+        raise GraspbenchError(f"trial {key} has no feasible instance to render")
+    w = b.world
+    rng = np.random.default_rng(0)
+    images = []
+    for sel in selections:
+        g = metric.select(sel, inst.start.m_a, inst.m_a_goal, b.m_g, rng=rng)
+        if g is None:
+            continue
+        gi = int(inst.goal_index[g])
+        w.set_fixture_pose(inst.T_world_fixture)
+        w.set_receiver_pose(inst.T_world_receiver)
+        out_ = b.planner.plan_task(
+            key.task,  # type: ignore[attr-defined]
+            inst.T_world_start,
+            inst.goal_options[gi] if gi >= 0 else None,
+            b.T_oh[g],
+            b.preshapes[g],
+            inst.start.solutions(g),
+            seed=int(zlib.crc32(f"{key.seed}/{key.trial}/{g}".encode()) % (2**31 - 16)),  # type: ignore[attr-defined]
+        )
+        seg = {s.name: s.path for s in out_.segments}
+        q_grasp = seg["approach"][-1] if "approach" in seg else inst.start.solutions(g)[0]
+        w.detach()
+        w.set_hand(b.preshapes[g])
+        w.set_object_pose(inst.T_world_start)
+        images.append(render_world(w, q_grasp))
+        if "transport" in seg:
+            w.attach(b.T_oh[g])
+            images.append(render_world(w, seg["transport"][-1]))
+            w.detach()
+        else:
+            w.set_object_pose(inst.T_world_start)
+            img = render_world(w, q_grasp)
+            images.append((img * 0.35 + 160).astype(img.dtype))  # greyed: no plan to the goal
+    if not images:
+        raise GraspbenchError(f"trial {key} has no selectable grasp to render")
+    return save_png(grid(images, 2), out)

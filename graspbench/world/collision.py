@@ -39,7 +39,6 @@ class CollisionChecker:
         self._batch: mujoco.batch.Batch | None = None
         self._batch_version = -1
         self.n_checks = 0
-        self._data = mujoco.MjData(world.model)
 
     # ---------------------------------------------------------------- single
     def is_free(self, q: npt.ArrayLike, q_hand: npt.ArrayLike | None = None) -> bool:
@@ -47,23 +46,22 @@ class CollisionChecker:
 
         Args:
             q: Arm joint values [rad].
-            q_hand: Finger joint values; the world's current hand configuration if omitted.
+            q_hand: Finger joint values; if given they become the world's hand configuration.
         """
         w = self.world
-        d = self._data
+        d = w.data  # holds the current mocap poses and hand configuration: nothing to copy
+        if q_hand is not None:
+            d.qpos[w.hand_qpos_adr] = q_hand
         d.qpos[:N_ARM] = q
-        d.qpos[w.hand_qpos_adr] = w.data.qpos[w.hand_qpos_adr] if q_hand is None else q_hand
-        d.mocap_pos[:] = w.data.mocap_pos
-        d.mocap_quat[:] = w.data.mocap_quat
         mujoco.mj_kinematics(w.model, d)
         mujoco.mj_collision(w.model, d)
         self.n_checks += 1
-        return bool(d.ncon == 0)
+        return d.ncon == 0
 
     def contacts(self, q: npt.ArrayLike) -> list[tuple[str, str, float]]:
         """The contacts at ``q``: (geom 1 name or body name, geom 2 ..., distance [m]) for debugging."""
         self.is_free(q)
-        m, d = self.world.model, self._data
+        m, d = self.world.model, self.world.data
         out = []
         for c in d.contact[: d.ncon]:
             names = []

@@ -288,6 +288,7 @@ class World:
         self.fixture_mocap = int(m.body_mocapid[m.body("fixture").id]) if world.fixture != "none" else -1
         self.receiver_mocap = int(m.body_mocapid[m.body("receiver").id]) if world.receiver else -1
         self.held_geom_ids = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] == self.held_body_id])
+        self.held_visual_ids = np.array([g for g in self.held_geom_ids if m.geom_group[g] == 2], dtype=int)
         self.object_geom_ids = np.array(
             [g for g in range(m.ngeom) if m.geom_bodyid[g] == m.body("object").id and m.geom_contype[g]]
         )
@@ -394,6 +395,7 @@ class World:
         m.body_quat[self.held_body_id] = spatial.R_to_quat(T_parent_object[:3, :3])
         m.geom_contype[self.held_geom_ids] = self._held_bits[0]
         m.geom_conaffinity[self.held_geom_ids] = self._held_bits[1]
+        m.geom_rgba[self.held_visual_ids, 3] = 1.0
         self.hide_object()
         self.held = True
         self.version += 1
@@ -403,6 +405,7 @@ class World:
         m = self.model
         m.geom_contype[self.held_geom_ids] = 0
         m.geom_conaffinity[self.held_geom_ids] = 0
+        m.geom_rgba[self.held_visual_ids, 3] = 0.0  # hidden in renders
         m.body_pos[self.held_body_id] = (0.0, 0.0, 1.0)
         self.held = False
         self.version += 1

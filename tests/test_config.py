@@ -1,0 +1,279 @@
+"""Tests of the Hydra configuration: composition, typed settings and the errors bad input gives."""
+
+from __future__ import annotations
+
+import shutil
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+import yaml
+from hydra import compose, initialize_config_dir
+from hydra.errors import HydraException
+from omegaconf import DictConfig, OmegaConf
+
+from graspbench.config import register_schema, study_from_config
+from graspbench.errors import ConfigError, GraspbenchError, UnknownNameError
+from graspbench.paths import configs_dir
+from graspbench.world.objects import list_objects
+
+GROUPS = ("robot", "scene", "task", "planner", "metric", "executor", "object", "experiment")
+PICK_PLACE_OBJECTS = ("master_chef_can", "green_plushie", "pringles", "soft_scrub", "sun_maid", "yellow_cone")
+POURED = ("pringles", "white_cup", "soft_scrub")
+RECEIVERS = ("red_cup", "red_plate", "red_bowl")
+SELECTIONS = ("start", "goal", "avg", "worst", "random")
+
+
+@contextmanager
+def _hydra(config_dir: Path | None = None) -> Iterator[None]:
+    register_schema()
+    with initialize_config_dir(config_dir=str(config_dir or configs_dir()), version_base="1.3"):
+        yield
+
+
+def _compose(*overrides: str, config_dir: Path | None = None) -> DictConfig:
+    with _hydra(config_dir):
+        return compose("config", overrides=list(overrides))
+
+
+def _conditions(study) -> Counter:
+    """Trials per (task, variant, object, receiver)."""
+    return Counter((k.task, k.variant, k.object, k.receiver) for k in study.keys)
+
+
+def _options(group: str) -> list[str]:
+    return sorted(p.stem for p in (configs_dir() / group).glob("*.yaml"))
+
+
+def _one_line_error(exc: BaseException) -> str:
+    msg = str(exc)
+    assert msg and "\n" not in msg, f"message is not one line: {msg!r}"
+    return msg
+
+
+# ------------------------------------------------------------------------------------- the defaults
+def test_default_config_gives_both_paper_studies():
+    study = study_from_config(_compose())
+    cond = _conditions(study)
+    pick = {c: n for c, n in cond.items() if c[0] == "pick_place"}
+    pour = {c: n for c, n in cond.items() if c[0] == "pour"}
+    assert pick == {("pick_place", "on_table", o, None): 250 for o in PICK_PLACE_OBJECTS}
+    assert pour == {("pour", "pour", o, r): 250 for o in POURED for r in RECEIVERS}
+    assert len(study.keys) == 6 * 250 + 9 * 250
+    assert len(set(study.keys)) == len(study.keys)
+    assert study.settings.selections == SELECTIONS
+    assert study.settings.planner.planner == "RRTConnect"
+    assert study.settings.robot == "lwa4"
+    assert {k.seed for k in study.keys} == {0}
+    assert study.name == "paper"
+    assert study.executor == "local"
+    assert study.run_dir == "runs/paper" and study.report_dir == "results/paper"
+
+
+def test_paper_pour_with_overrides():
+    study = study_from_config(_compose("+experiment=paper_pour", "trials=50", "planner=rrt"))
+    cond = _conditions(study)
+    assert cond == {("pour", "pour", o, r): 50 for o in POURED for r in RECEIVERS}
+    assert len(study.keys) == 9 * 50
+    assert {k.trial for k in study.keys} == set(range(50))
+    assert study.settings.planner.planner == "RRT"
+    assert study.settings.planner.time_limit_s == 2.0
+    assert study.name == "paper_pour"
+    assert study.run_dir == "runs/paper_pour"  # interpolated from the experiment's name
+
+
+@pytest.mark.parametrize(
+    ("experiment", "expected"),
+    [
+        (
+            "smoke",
+            {("pick_place", "on_table", "master_chef_can", None): 3, ("pour", "pour", "pringles", "red_bowl"): 3},
+        ),
+        ("paper_pick_place", {("pick_place", "on_table", o, None): 250 for o in PICK_PLACE_OBJECTS}),
+        (
+            "pap_variants",
+            {
+                ("pick_place", v, o, None): 250
+                for v in ("on_box", "in_box")
+                for o in ("master_chef_can", "pringles", "sun_maid")
+            },
+        ),
+    ],
+)
+def test_experiments_compose_and_validate(experiment, expected):
+    study = study_from_config(_compose(f"+experiment={experiment}"))
+    assert study.name == experiment
+    assert _conditions(study) == expected
+
+
+def test_object_restricts_the_studies():
+    study = study_from_config(_compose("object=pringles"))
+    assert {k.object for k in study.keys} == {"pringles"}
+    cond = _conditions(study)
+    assert cond == {
+        ("pick_place", "on_table", "pringles", None): 250,
+        **{("pour", "pour", "pringles", r): 250 for r in RECEIVERS},
+    }
+    smoke = study_from_config(_compose("+experiment=smoke", "object=pringles"))
+    assert _conditions(smoke) == {("pour", "pour", "pringles", "red_bowl"): 3}
+
+
+def test_seed_and_selection_overrides_reach_the_keys():
+    study = study_from_config(_compose("+experiment=smoke", "seed=7", "selections=[avg,random]"))
+    assert {k.seed for k in study.keys} == {7}
+    assert study.settings.selections == ("avg", "random")
+
+
+# ----------------------------------------------------------------------------- every option of every group
+@pytest.mark.parametrize(("group", "option"), [(g, o) for g in GROUPS for o in _options(g)])
+def test_every_group_option_composes(group, option):
+    assert _options(group), f"configs/{group}/ holds no option"
+    if group == "experiment":
+        cfg = _compose(f"+experiment={option}")
+        assert cfg.name == option
+    else:
+        cfg = _compose(f"{group}={option}")
+        with open(configs_dir() / group / f"{option}.yaml") as f:
+            written = yaml.safe_load(f)
+        assert OmegaConf.to_container(cfg[group], resolve=True) == written
+    if group == "object":
+        in_a_study = option in PICK_PLACE_OBJECTS or option in POURED
+        if in_a_study:
+            study = study_from_config(cfg)
+            assert {k.object for k in study.keys} == {option}
+        else:  # a receiver or an object of no default study: nothing to run, said in one line
+            with pytest.raises(ConfigError, match=option):
+                study_from_config(cfg)
+    else:
+        study = study_from_config(cfg)
+        assert study.keys
+
+
+def test_object_options_are_catalog_objects():
+    assert set(_options("object")) <= set(list_objects())
+
+
+# ---------------------------------------------------------------------------------------- bad input
+def test_unknown_key_is_a_hydra_error_naming_it():
+    with pytest.raises(HydraException, match="foo"):
+        _compose("foo=1")
+
+
+def test_wrong_type_is_a_hydra_error_naming_the_key():
+    with pytest.raises(HydraException, match="trials") as info:
+        _compose("trials=abc")
+    cause = info.value.__cause__ or info.value.__context__
+    assert cause is not None and "abc" in str(cause)
+
+
+def test_unknown_group_option_lists_the_options():
+    with pytest.raises(HydraException) as info:
+        _compose("+experiment=nope")
+    for name in _options("experiment"):
+        assert name in str(info.value)
+    with pytest.raises(HydraException, match="pringles"):
+        _compose("object=nope")
+
+
+@pytest.mark.parametrize(
+    ("override", "needle"),
+    [("trials=0", "trials"), ("trials=-3", "trials"), ("seed=-1", "seed"), ("executor.workers=-1", "workers")],
+)
+def test_out_of_range_values_are_config_errors(override, needle):
+    cfg = _compose("+experiment=smoke", override)
+    with pytest.raises(ConfigError) as info:
+        study_from_config(cfg)
+    assert needle in _one_line_error(info.value)
+
+
+@pytest.mark.parametrize(
+    ("override", "kind", "bad", "valid"),
+    [
+        ("executor.kind=slurm", "executor", "slurm", ("local", "serial", "ray")),
+        ("planner.name=nope", "planner", "nope", ("RRT", "RRTConnect", "RRTstar")),
+        ("robot.name=ur5", "robot", "ur5", ("lwa4",)),
+        ("selections=[start,best]", "selection", "best", SELECTIONS),
+    ],
+)
+def test_unknown_names_list_the_valid_ones(override, kind, bad, valid):
+    cfg = _compose("+experiment=smoke", override)
+    with pytest.raises(UnknownNameError) as info:
+        study_from_config(cfg)
+    msg = _one_line_error(info.value)
+    assert kind in msg and repr(bad) in msg
+    for name in valid:
+        assert name in msg
+
+
+def test_unknown_object_in_a_study_override_lists_the_objects():
+    bad = "studies=[{task:pick_place,variant:on_table,objects:[master_chef_can,teapot],receivers:[]}]"
+    cfg = _compose(bad)
+    with pytest.raises(UnknownNameError) as info:
+        study_from_config(cfg)
+    msg = _one_line_error(info.value)
+    assert "'teapot'" in msg
+    for name in list_objects():
+        assert name in msg
+
+
+@pytest.mark.parametrize(
+    ("study", "kind", "bad"),
+    [
+        ({"task": "pick_place", "variant": "on_table", "objects": ["teapot"]}, "object", "teapot"),
+        ({"task": "pour", "variant": "pour", "objects": ["pringles"], "receivers": ["sink"]}, "receiver", "sink"),
+        ({"task": "pour", "variant": "pour", "objects": ["sun_maid"], "receivers": ["red_cup"]}, "poured", "sun_maid"),
+        ({"task": "stack", "variant": "on_table", "objects": ["pringles"]}, "task", "stack"),
+        ({"task": "pick_place", "variant": "on_shelf", "objects": ["pringles"]}, "variant", "on_shelf"),
+    ],
+)
+def test_experiment_file_with_a_bad_name_is_refused(tmp_path, study, kind, bad):
+    conf = tmp_path / "configs"
+    shutil.copytree(configs_dir(), conf)
+    experiment = {"name": "bad", "trials": 2, "studies": [study]}
+    (conf / "experiment" / "bad.yaml").write_text("# @package _global_\n" + yaml.safe_dump(experiment))
+    cfg = _compose("+experiment=bad", config_dir=conf)
+    with pytest.raises(UnknownNameError) as info:
+        study_from_config(cfg)
+    msg = _one_line_error(info.value)
+    assert kind in msg and repr(bad) in msg
+    assert len(info.value.valid) > 0
+    for name in info.value.valid:
+        assert name in msg
+
+
+def test_pour_study_without_receiver_is_refused():
+    cfg = _compose("studies=[{task:pour,variant:pour,objects:[pringles],receivers:[]}]")
+    with pytest.raises(ConfigError, match="receiver") as info:
+        study_from_config(cfg)
+    _one_line_error(info.value)
+
+
+def test_no_study_is_refused():
+    with pytest.raises(ConfigError, match="no study") as info:
+        study_from_config(_compose("studies=[]"))
+    _one_line_error(info.value)
+
+
+@pytest.mark.parametrize(
+    ("override", "needle"),
+    [
+        ("task.pour.n_guesses=0", "n_guesses"),
+        ("metric.exist_psi_step_deg=15", "exist_psi_step_deg"),
+        ("metric.psi_step_deg=0", "psi_step_deg"),
+        ("planner.time_limit_s=0", "time_limit_s"),
+    ],
+)
+def test_bad_task_metric_planner_values_are_config_errors(override, needle):
+    cfg = _compose("+experiment=smoke", override)
+    with pytest.raises(ConfigError) as info:
+        study_from_config(cfg)
+    assert needle in _one_line_error(info.value)
+
+
+def test_every_validation_error_is_a_graspbench_error():
+    # The CLI turns exactly these into one-line messages; nothing else may escape study_from_config.
+    for override in ("trials=0", "robot.name=ur5", "task.pour.n_guesses=0", "executor.kind=slurm"):
+        with pytest.raises(GraspbenchError):
+            study_from_config(_compose("+experiment=smoke", override))
