@@ -103,8 +103,7 @@ def run_from_config(cfg: Any) -> int:
     ok = frame.groupby("selection")["success"].mean()
     print(
         f"graspbench: {summary.n_run} trials run, {summary.n_skipped} resumed, {summary.n_errors} errors, "
-        f"{wall:.1f} s; success by selection: "
-        + ", ".join(f"{s} {ok[s]:.0%}" for s in ok.index)
+        f"{wall:.1f} s; success by selection: " + ", ".join(f"{s} {ok[s]:.0%}" for s in ok.index)
     )
     print(f"graspbench: records in {run_dir}, tables and report in {report_dir} ({len(written)} files)")
     return 1 if summary.n_errors and summary.n_errors == summary.n_run and summary.n_run > 0 else 0
@@ -122,7 +121,14 @@ def _one_line(exc: BaseException) -> str:
     in_options = False
     for ln in lines:
         if not ln or ln.startswith(
-            ("Config search path", "provider=", "Set the environment variable", "full_key:", "object_type=")
+            (
+                "Config search path",
+                "provider=",
+                "Set the environment variable",
+                "full_key:",
+                "object_type=",
+                "reference_type=",
+            )
         ):
             in_options = False
             continue
@@ -204,7 +210,9 @@ def report_main(argv: list[str] | None = None) -> None:
         out = args.out or args.run_dir / "report"
         _check_writable(out, "report folder")
         frame = store.frame()
-        written = write_report(frame, out, meta={"command": "graspbench-report " + " ".join(argv or sys.argv[1:])})
+        written = write_report(
+            frame, out, meta={"command": "graspbench-report " + " ".join(argv or sys.argv[1:])}
+        )
     except GraspbenchError as exc:
         _fail(str(exc))
         return

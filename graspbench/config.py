@@ -8,6 +8,8 @@ name and range before any trial runs. Library code never sees a DictConfig.
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,87 +18,49 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from graspbench.errors import ConfigError, UnknownNameError
 
 
+def _schema(cls: type, name: str) -> type:
+    """A Hydra schema dataclass mirroring a frozen settings dataclass (tuples become lists).
+
+    The settings classes stay the single source of field names, types and defaults; the schema
+    only lets OmegaConf check keys and types at composition time.
+    """
+    hints = typing.get_type_hints(cls)
+    specs: list[tuple[str, Any, Any]] = []
+    for f in dataclasses.fields(cls):
+        hint = hints[f.name]
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        origin = typing.get_origin(hint)
+        if origin is tuple:
+            args = [a for a in typing.get_args(hint) if a is not Ellipsis]
+            elem = args[0] if args else Any
+            specs.append((f.name, list[elem], field(default_factory=lambda v=default: list(v))))  # type: ignore[valid-type]
+        elif dataclasses.is_dataclass(default):
+            continue  # nested settings are not part of these flat groups
+        else:
+            specs.append((f.name, hint, field(default=default)))
+    return dataclasses.make_dataclass(name, specs)
+
+
+def _schemas() -> dict[str, type]:
+    from graspbench.grasps import GraspConfig
+    from graspbench.planning.pipeline import PlannerConfig
+    from graspbench.tasks.pick_place import PickPlaceConfig
+    from graspbench.tasks.pour import PourConfig
+    from graspbench.world.scene import SceneConfig
+
+    return {
+        "scene": _schema(SceneConfig, "SceneConf"),
+        "pick_place": _schema(PickPlaceConfig, "PickPlaceConf"),
+        "pour": _schema(PourConfig, "PourConf"),
+        "planner": _schema(PlannerConfig, "PlannerConf"),
+        "grasps": _schema(GraspConfig, "GraspsConf"),
+    }
+
+
 @dataclass
 class RobotConf:
     name: str = "lwa4"
     ready_pos: list[float] = field(default_factory=lambda: [0.30, -0.45, 1.10])
-
-
-@dataclass
-class SceneConf:
-    mount_pos: list[float] = field(default_factory=lambda: [0.0, -0.10, 1.02])
-    mount_rpy: list[float] = field(default_factory=lambda: [-1.5707963267948966, 0.0, 3.141592653589793])
-    table_center: list[float] = field(default_factory=lambda: [0.60, -0.20])
-    table_size: list[float] = field(default_factory=lambda: [0.70, 1.20])
-    table_height: float = 0.72
-    table_thickness: float = 0.04
-    torso_center: list[float] = field(default_factory=lambda: [-0.06, 0.0, 0.60])
-    torso_half_extents: list[float] = field(default_factory=lambda: [0.09, 0.09, 0.56])
-    box_half_extents: list[float] = field(default_factory=lambda: [0.10, 0.10, 0.075])
-    open_box_inner: list[float] = field(default_factory=lambda: [0.13, 0.13, 0.06])
-    open_box_wall: float = 0.01
-    clearance: float = 0.002
-
-
-@dataclass
-class PickPlaceConf:
-    region_x: list[float] = field(default_factory=lambda: [0.35, 0.80])
-    region_y: list[float] = field(default_factory=lambda: [-0.70, 0.15])
-    min_separation: float = 0.20
-    edge_margin: float = 0.08
-    goal_yaw_steps: int = 8
-    max_resample: int = 50
-
-
-@dataclass
-class PourConf:
-    region_x: list[float] = field(default_factory=lambda: [0.35, 0.80])
-    region_y: list[float] = field(default_factory=lambda: [-0.70, 0.15])
-    min_separation: float = 0.25
-    edge_margin: float = 0.10
-    n_guesses: int = 16
-    tilts_deg: list[float] = field(default_factory=lambda: [0.0, 15.0, 30.0])
-    delta: float = 0.03
-    max_resample: int = 50
-
-
-@dataclass
-class TaskConf:
-    pick_place: PickPlaceConf = field(default_factory=PickPlaceConf)
-    pour: PourConf = field(default_factory=PourConf)
-
-
-@dataclass
-class PlannerConf:
-    name: str = "RRTConnect"
-    time_limit_s: float = 1.0
-    simplify: bool = True
-    resolution: float = 0.005
-    validate_step_rad: float = 0.02
-    pregrasp_distance: float = 0.10
-    lift_height: float = 0.10
-    psi_step_deg: float = 10.0
-    max_goal_configs: int = 8
-    pour_tilt_deg: float = 0.0
-    return_home: bool = True
-
-
-@dataclass
-class GraspsConf:
-    side_angles: int = 12
-    side_heights: list[float] = field(default_factory=lambda: [0.3, 0.5, 0.7])
-    min_side_height: float = 0.055
-    top_angles: int = 12
-    top_depth: float = 0.05
-    margin: float = 0.03
-    clearance: float = 0.005
-
-
-@dataclass
-class MetricConf:
-    psi_step_deg: float = 10.0
-    exist_psi_step_deg: float = 20.0
-    grasps: GraspsConf = field(default_factory=GraspsConf)
 
 
 @dataclass
@@ -121,28 +85,53 @@ class OutputConf:
     progress: bool = True
 
 
-@dataclass
-class AppConf:
-    robot: RobotConf = field(default_factory=RobotConf)
-    scene: SceneConf = field(default_factory=SceneConf)
-    task: TaskConf = field(default_factory=TaskConf)
-    planner: PlannerConf = field(default_factory=PlannerConf)
-    metric: MetricConf = field(default_factory=MetricConf)
-    executor: ExecutorConf = field(default_factory=ExecutorConf)
-    object: Any = None
-    name: str = "paper"
-    trials: int = 250
-    seed: int = 0
-    selections: list[str] = field(default_factory=lambda: ["start", "goal", "avg", "worst", "random"])
-    studies: list[StudyConf] = field(default_factory=list)
-    output: OutputConf = field(default_factory=OutputConf)
+def app_schema() -> type:
+    """The whole config's schema (built from the settings dataclasses)."""
+    sch = _schemas()
+    task = dataclasses.make_dataclass(
+        "TaskConf",
+        [
+            ("pick_place", sch["pick_place"], field(default_factory=sch["pick_place"])),
+            ("pour", sch["pour"], field(default_factory=sch["pour"])),
+        ],
+    )
+    metric = dataclasses.make_dataclass(
+        "MetricConf",
+        [
+            ("psi_step_deg", float, field(default=10.0)),
+            ("exist_psi_step_deg", float, field(default=20.0)),
+            ("grasps", sch["grasps"], field(default_factory=sch["grasps"])),
+        ],
+    )
+    return dataclasses.make_dataclass(
+        "AppConf",
+        [
+            ("robot", RobotConf, field(default_factory=RobotConf)),
+            ("scene", sch["scene"], field(default_factory=sch["scene"])),
+            ("task", task, field(default_factory=task)),
+            ("planner", sch["planner"], field(default_factory=sch["planner"])),
+            ("metric", metric, field(default_factory=metric)),
+            ("executor", ExecutorConf, field(default_factory=ExecutorConf)),
+            ("object", Any, field(default=None)),
+            ("name", str, field(default="paper")),
+            ("trials", int, field(default=250)),
+            ("seed", int, field(default=0)),
+            (
+                "selections",
+                list[str],
+                field(default_factory=lambda: ["start", "goal", "avg", "worst", "random"]),
+            ),
+            ("studies", list[StudyConf], field(default_factory=list)),
+            ("output", OutputConf, field(default_factory=OutputConf)),
+        ],
+    )
 
 
 def register_schema() -> None:
     """Register the schema in Hydra's ConfigStore (idempotent)."""
     from hydra.core.config_store import ConfigStore
 
-    ConfigStore.instance().store(name="graspbench_schema", node=AppConf)
+    ConfigStore.instance().store(name="graspbench_schema", node=app_schema())
 
 
 @dataclass(frozen=True)
@@ -179,7 +168,9 @@ def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
     from graspbench.tasks.pour import PourConfig
     from graspbench.world.scene import SceneConfig
 
-    c: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)  # type: ignore[assignment]
+    c: dict[str, Any] = (
+        OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+    )  # type: ignore[assignment]
     c.pop("hydra", None)
     if c["robot"]["name"] not in ARMS:
         raise UnknownNameError("robot", c["robot"]["name"], ARMS)
@@ -189,10 +180,12 @@ def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
         raise ConfigError(f"seed must be non-negative, got {c['seed']}")
     sc = c["scene"]
     scene = SceneConfig(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in sc.items()})
-    pp = PickPlaceConfig(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in c["task"]["pick_place"].items()})
+    pp = PickPlaceConfig(
+        **{k: (tuple(v) if isinstance(v, list) else v) for k, v in c["task"]["pick_place"].items()}
+    )
     po = PourConfig(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in c["task"]["pour"].items()})
     pl = dict(c["planner"])
-    planner = PlannerConfig(planner=pl.pop("name"), **pl)
+    planner = PlannerConfig(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in pl.items()})
     gr = {k: (tuple(v) if isinstance(v, list) else v) for k, v in c["metric"]["grasps"].items()}
     settings = StudySettings(
         robot=c["robot"]["name"],

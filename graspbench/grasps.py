@@ -150,11 +150,15 @@ def _candidates(obj: ObjectModel, cfg: GraspConfig) -> list[tuple[str, np.ndarra
             # The top face must stay beyond the distal hinges: grasp point at most this deep.
             depth = min(cfg.top_depth, -_standoff(aperture, 0.0, cfg.clearance))
             z = h - depth
-            out.append(("top", _frame(np.array([0.0, 0.0, -1.0]), closing, np.array([0.0, 0.0, z])), aperture))
+            out.append(
+                ("top", _frame(np.array([0.0, 0.0, -1.0]), closing, np.array([0.0, 0.0, z])), aperture)
+            )
     return out
 
 
-def generate_grasps(obj: ObjectModel, cfg: GraspConfig | None = None, hand_check: object | None = None) -> list[Grasp]:
+def generate_grasps(
+    obj: ObjectModel, cfg: GraspConfig | None = None, hand_check: object | None = None
+) -> list[Grasp]:
     """Candidate grasps of an object, free of hand–object collision.
 
     Args:
@@ -169,7 +173,13 @@ def generate_grasps(obj: ObjectModel, cfg: GraspConfig | None = None, hand_check
     cfg = cfg or GraspConfig()
     raw = _candidates(obj, cfg)
     grasps = [
-        Grasp(id=i, family=fam, T_object_hand=T, aperture_m=a, preshape=hand_qpos_for_aperture(min(a, APERTURE_RANGE_M[1])))
+        Grasp(
+            id=i,
+            family=fam,
+            T_object_hand=T,
+            aperture_m=a,
+            preshape=hand_qpos_for_aperture(min(a, APERTURE_RANGE_M[1])),
+        )
         for i, (fam, T, a) in enumerate(raw)
     ]
     if hand_check is not None:

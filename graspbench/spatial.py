@@ -149,7 +149,9 @@ class Pose:
         T = validate_T(T)
         p = T[:3, 3]
         q = R_to_quat(T[:3, :3])
-        return Pose((float(p[0]), float(p[1]), float(p[2])), (float(q[0]), float(q[1]), float(q[2]), float(q[3])))
+        return Pose(
+            (float(p[0]), float(p[1]), float(p[2])), (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+        )
 
     def T(self) -> np.ndarray:
         """The 4x4 homogeneous transform."""

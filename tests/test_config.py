@@ -24,6 +24,7 @@ PICK_PLACE_OBJECTS = ("master_chef_can", "green_plushie", "pringles", "soft_scru
 POURED = ("pringles", "white_cup", "soft_scrub")
 RECEIVERS = ("red_cup", "red_plate", "red_bowl")
 SELECTIONS = ("start", "goal", "avg", "worst", "random")
+POUR = {"task": "pour", "variant": "pour"}
 
 
 @contextmanager
@@ -47,6 +48,16 @@ def _options(group: str) -> list[str]:
     return sorted(p.stem for p in (configs_dir() / group).glob("*.yaml"))
 
 
+def _assert_contains(composed: dict, written: dict, where: str) -> None:
+    """Every value the option file writes is in the composed group (the schema may add defaults)."""
+    for key, value in written.items():
+        assert key in composed, f"{where}.{key} missing"
+        if isinstance(value, dict):
+            _assert_contains(composed[key], value, f"{where}.{key}")
+        else:
+            assert composed[key] == value, f"{where}.{key}: {composed[key]!r} != {value!r}"
+
+
 def _one_line_error(exc: BaseException) -> str:
     msg = str(exc)
     assert msg and "\n" not in msg, f"message is not one line: {msg!r}"
@@ -64,7 +75,7 @@ def test_default_config_gives_both_paper_studies():
     assert len(study.keys) == 6 * 250 + 9 * 250
     assert len(set(study.keys)) == len(study.keys)
     assert study.settings.selections == SELECTIONS
-    assert study.settings.planner.planner == "RRTConnect"
+    assert study.settings.planner.name == "RRTConnect"
     assert study.settings.robot == "lwa4"
     assert {k.seed for k in study.keys} == {0}
     assert study.name == "paper"
@@ -78,7 +89,7 @@ def test_paper_pour_with_overrides():
     assert cond == {("pour", "pour", o, r): 50 for o in POURED for r in RECEIVERS}
     assert len(study.keys) == 9 * 50
     assert {k.trial for k in study.keys} == set(range(50))
-    assert study.settings.planner.planner == "RRT"
+    assert study.settings.planner.name == "RRT"
     assert study.settings.planner.time_limit_s == 2.0
     assert study.name == "paper_pour"
     assert study.run_dir == "runs/paper_pour"  # interpolated from the experiment's name
@@ -89,7 +100,10 @@ def test_paper_pour_with_overrides():
     [
         (
             "smoke",
-            {("pick_place", "on_table", "master_chef_can", None): 3, ("pour", "pour", "pringles", "red_bowl"): 3},
+            {
+                ("pick_place", "on_table", "master_chef_can", None): 3,
+                ("pour", "pour", "pringles", "red_bowl"): 3,
+            },
         ),
         ("paper_pick_place", {("pick_place", "on_table", o, None): 250 for o in PICK_PLACE_OBJECTS}),
         (
@@ -112,10 +126,10 @@ def test_object_restricts_the_studies():
     study = study_from_config(_compose("object=pringles"))
     assert {k.object for k in study.keys} == {"pringles"}
     cond = _conditions(study)
-    assert cond == {
-        ("pick_place", "on_table", "pringles", None): 250,
-        **{("pour", "pour", "pringles", r): 250 for r in RECEIVERS},
-    }
+    Cond = tuple[str, str, str, str | None]
+    expected: dict[Cond, int] = {("pick_place", "on_table", "pringles", None): 250}
+    expected.update({("pour", "pour", "pringles", r): 250 for r in RECEIVERS})
+    assert cond == expected
     smoke = study_from_config(_compose("+experiment=smoke", "object=pringles"))
     assert _conditions(smoke) == {("pour", "pour", "pringles", "red_bowl"): 3}
 
@@ -137,7 +151,9 @@ def test_every_group_option_composes(group, option):
         cfg = _compose(f"{group}={option}")
         with open(configs_dir() / group / f"{option}.yaml") as f:
             written = yaml.safe_load(f)
-        assert OmegaConf.to_container(cfg[group], resolve=True) == written
+        composed = OmegaConf.to_container(cfg[group], resolve=True)
+        assert isinstance(composed, dict)
+        _assert_contains(composed, written, group)
     if group == "object":
         in_a_study = option in PICK_PLACE_OBJECTS or option in POURED
         if in_a_study:
@@ -179,7 +195,7 @@ def test_unknown_group_option_lists_the_options():
 
 @pytest.mark.parametrize(
     ("override", "needle"),
-    [("trials=0", "trials"), ("trials=-3", "trials"), ("seed=-1", "seed"), ("executor.workers=-1", "workers")],
+    [("trials=0", "trials"), ("trials=-3", "trials"), ("seed=-1", "seed"), ("executor.workers=-1", "worker")],
 )
 def test_out_of_range_values_are_config_errors(override, needle):
     cfg = _compose("+experiment=smoke", override)
@@ -222,8 +238,8 @@ def test_unknown_object_in_a_study_override_lists_the_objects():
     ("study", "kind", "bad"),
     [
         ({"task": "pick_place", "variant": "on_table", "objects": ["teapot"]}, "object", "teapot"),
-        ({"task": "pour", "variant": "pour", "objects": ["pringles"], "receivers": ["sink"]}, "receiver", "sink"),
-        ({"task": "pour", "variant": "pour", "objects": ["sun_maid"], "receivers": ["red_cup"]}, "poured", "sun_maid"),
+        ({**POUR, "objects": ["pringles"], "receivers": ["sink"]}, "receiver", "sink"),
+        ({**POUR, "objects": ["sun_maid"], "receivers": ["red_cup"]}, "poured", "sun_maid"),
         ({"task": "stack", "variant": "on_table", "objects": ["pringles"]}, "task", "stack"),
         ({"task": "pick_place", "variant": "on_shelf", "objects": ["pringles"]}, "variant", "on_shelf"),
     ],
@@ -263,6 +279,7 @@ def test_no_study_is_refused():
         ("metric.exist_psi_step_deg=15", "exist_psi_step_deg"),
         ("metric.psi_step_deg=0", "psi_step_deg"),
         ("planner.time_limit_s=0", "time_limit_s"),
+        ("task.pick_place.region_x=[2.0,3.0]", "region_x"),
     ],
 )
 def test_bad_task_metric_planner_values_are_config_errors(override, needle):

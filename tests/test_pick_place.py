@@ -20,6 +20,8 @@ from graspbench.tasks.pick_place import (
     referential_yaw,
     yaw_offsets,
 )
+from graspbench.tasks.pour import PourConfig
+from graspbench.world.scene import SceneConfig
 
 KEY = TrialKey("pick_place", "on_table", "pringles", None, 3, 0)  # goal guesses at several yaws
 
@@ -40,8 +42,8 @@ def test_gamma_quarter_turn_sign_and_size() -> None:
 def test_gamma_is_measured_from_the_shoulder() -> None:
     sh = np.array([0.1, -0.30, 1.26])
     # Start straight in front of the shoulder (+x), goal at 45° to its left.
-    p_s = sh + [0.5, 0.0, -0.5]
-    p_g = sh + [0.3, 0.3, -0.5]
+    p_s = sh + np.array([0.5, 0.0, -0.5])
+    p_g = sh + np.array([0.3, 0.3, -0.5])
     assert referential_yaw(sh, p_s, p_g) == pytest.approx(np.pi / 4, abs=1e-12)
     # The same points seen from a different origin give a different angle.
     assert referential_yaw(np.zeros(3), p_s, p_g) != pytest.approx(np.pi / 4, abs=1e-3)
@@ -53,8 +55,8 @@ def test_gamma_matches_the_angle_of_random_cases() -> None:
         sh = rng.normal(size=3)
         a_s, a_g = rng.uniform(-np.pi, np.pi, 2)
         r_s, r_g = rng.uniform(0.1, 1.0, 2)
-        p_s = sh + [r_s * np.cos(a_s), r_s * np.sin(a_s), rng.normal()]
-        p_g = sh + [r_g * np.cos(a_g), r_g * np.sin(a_g), rng.normal()]
+        p_s = sh + np.array([r_s * np.cos(a_s), r_s * np.sin(a_s), rng.normal()])
+        p_g = sh + np.array([r_g * np.cos(a_g), r_g * np.sin(a_g), rng.normal()])
         expected = (a_g - a_s + np.pi) % (2 * np.pi) - np.pi  # wrapped to [-π, π)
         got = referential_yaw(sh, p_s, p_g)
         assert abs(got) <= np.pi + 1e-12
@@ -64,9 +66,11 @@ def test_gamma_matches_the_angle_of_random_cases() -> None:
 def test_gamma_zero_when_start_and_goal_are_aligned_with_the_shoulder() -> None:
     sh = np.array([0.0, -0.10, 1.26])
     d = np.array([0.6, -0.3, 0.0]) / np.linalg.norm([0.6, -0.3])
-    assert referential_yaw(sh, sh + 0.4 * d + [0, 0, -0.5], sh + 0.8 * d + [0, 0, -0.5]) == pytest.approx(0, abs=1e-12)
+    assert referential_yaw(sh, sh + 0.4 * d + [0, 0, -0.5], sh + 0.8 * d + [0, 0, -0.5]) == pytest.approx(
+        0, abs=1e-12
+    )
     # A vanishing projection (point right above the shoulder) gives 0 as documented.
-    assert referential_yaw(sh, sh + [0, 0, -0.5], sh + 0.4 * d) == 0.0
+    assert referential_yaw(sh, sh + np.array([0, 0, -0.5]), sh + 0.4 * d) == 0.0
 
 
 def test_gamma_ignores_heights() -> None:
@@ -75,8 +79,9 @@ def test_gamma_ignores_heights() -> None:
     g = referential_yaw(sh, p_s, p_g)
     assert g > 0
     for dz_s, dz_g in ((0.3, 0.0), (0.0, -0.5), (2.0, 7.0)):
-        assert referential_yaw(sh, p_s + [0, 0, dz_s], p_g + [0, 0, dz_g]) == pytest.approx(g, abs=1e-12)
-    assert referential_yaw(sh + [0, 0, 3.0], p_s, p_g) == pytest.approx(g, abs=1e-12)
+        g_moved = referential_yaw(sh, p_s + np.array([0, 0, dz_s]), p_g + np.array([0, 0, dz_g]))
+        assert g_moved == pytest.approx(g, abs=1e-12)
+    assert referential_yaw(sh + np.array([0, 0, 3.0]), p_s, p_g) == pytest.approx(g, abs=1e-12)
 
 
 # ---------------------------------------------------------------------------- yaw offsets and poses
@@ -159,14 +164,28 @@ def test_config_rejects_bad_values(kw: dict) -> None:
         PickPlaceConfig(**kw)
 
 
-def test_a_goal_region_off_the_table_fails_before_planning(monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("task", ["pick_place", "pour"])
+def test_a_region_off_the_table_is_refused_by_the_settings(task: str) -> None:
+    off = {"region_x": (2.0, 2.5), "region_y": (1.5, 2.0)}
+    cfg = PickPlaceConfig(**off) if task == "pick_place" else PourConfig(**off)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=f"task.{task}.region_x .* off the table") as e:
+        StudySettings(**{task: cfg})  # type: ignore[arg-type]
+    assert "\n" not in str(e.value)
+
+
+def test_a_region_too_close_to_the_edge_for_the_object_fails_before_planning(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     def no_planning(*args: object, **kwargs: object) -> None:
         raise AssertionError("planning started for an instance off the table")
 
     monkeypatch.setattr(TaskPlanner, "plan_task", no_planning)
-    off = StudySettings(pick_place=PickPlaceConfig(region_x=(2.0, 2.5), region_y=(1.5, 2.0)))
+    sc = SceneConfig()
+    x_edge = sc.table_center[0] + sc.table_size[0] / 2
+    # The region overlaps the table within the edge margin by 1 mm, less than the object's radius.
+    strip = PickPlaceConfig(region_x=(x_edge - 0.081, x_edge + 0.5))
     with pytest.raises(ConfigError, match="region") as e:
-        run_trial(off, KEY)
+        run_trial(StudySettings(pick_place=strip), KEY)
     assert "\n" not in str(e.value)
 
 

@@ -6,6 +6,8 @@ state of each segment (object at the start, held, or standing at the goal).
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -43,10 +45,13 @@ def easy():  # type: ignore[no-untyped-def]
     side = np.array([g.family == "side" for g in b.grasps])
     gamma = referential_yaw(w.shoulder_point, T_s[:3, 3], p_g)
     opts = goal_pose_options(T_s, p_g, gamma, SETTINGS.pick_place.goal_yaw_steps)
-    idx, m_a_goal = first_feasible_pose(arm, b.checker, opts, b.T_oh, b.preshapes, psi)
+    idx, _ = first_feasible_pose(arm, b.checker, opts, b.T_oh, b.preshapes, psi)
     ok = np.nonzero(side & (start.m_a > 0) & (idx >= 0))[0]
     assert ok.size, "the easy instance has no side grasp feasible at start and goal"
-    g = int(ok[np.argmax(start.m_a[ok] + m_a_goal[ok])])  # the easiest of them
+    # The one approaching straightest from the robot's side (lowest such grasp on ties).
+    d = (T_s[:3, 3] - w.shoulder_point)[:2]
+    along = np.array([(T_s @ b.T_oh[i])[:2, 2] @ d / np.linalg.norm(d) for i in ok])
+    g = int(ok[np.argmax(np.round(along, 6))])
     w.set_object_pose(T_s)
     return arm, b, T_s, opts[idx[g]], g, start
 
@@ -85,7 +90,7 @@ def _continuous(outcome: Outcome, q_home: np.ndarray, step: float) -> None:
     segs = outcome.segments
     np.testing.assert_allclose(segs[0].path[0], q_home, atol=1e-12)
     np.testing.assert_allclose(segs[-1].path[-1], q_home, atol=1e-12)
-    for a, c in zip(segs[:-1], segs[1:], strict=True):
+    for a, c in itertools.pairwise(segs):
         np.testing.assert_allclose(a.path[-1], c.path[0], atol=1e-12, err_msg=f"{a.name} → {c.name}")
     P = outcome.path
     assert np.max(np.abs(np.diff(P, axis=0))) <= step + 1e-12
@@ -100,6 +105,7 @@ def test_easy_pick_place_succeeds_with_a_valid_path(easy) -> None:  # type: igno
     names = [s.name for s in out.segments]
     assert names == ["reach", "approach", "lift", "transport", "place", "retreat", "return"]
     assert [s.held for s in out.segments] == [False, False, True, True, True, False, False]
+    assert any(s.planned for s in out.segments)  # OMPL paths are among those re-checked
     _continuous(out, b.planner.q_home, SETTINGS.planner.validate_step_rad)
     _recheck(arm, b, out, g, T_s, T_g, pour=False)
     # The hand is at the grasp when it closes and at the placed grasp when it opens.
@@ -124,7 +130,7 @@ def test_displacement_is_the_grasp_point_path_length(easy) -> None:  # type: ign
 
 
 def test_planning_is_reproducible_with_a_seed(easy) -> None:  # type: ignore[no-untyped-def]
-    arm, b, T_s, T_g, g, start = easy
+    _, b, T_s, T_g, g, start = easy
     a = _plan(b, "pick_place", T_s, T_g, g, start.solutions(g))
     c = _plan(b, "pick_place", T_s, T_g, g, start.solutions(g))
     assert a.success and c.success
@@ -155,14 +161,14 @@ def test_home_configuration_is_free_and_at_the_ready_pose(easy) -> None:  # type
 
 # ---------------------------------------------------------------------------- failures
 def test_no_goal_guess(easy) -> None:  # type: ignore[no-untyped-def]
-    arm, b, T_s, _, g, start = easy
+    _, b, T_s, _, g, start = easy
     out = _plan(b, "pick_place", T_s, None, g, start.solutions(g))
     assert not out.success and out.failure_reason == "no_goal_guess"
     assert np.isnan(out.hand_disp_m) and out.segments == () and out.path.shape == (0, 7)
 
 
 def test_unreachable_goal_is_no_ik_goal(easy) -> None:  # type: ignore[no-untyped-def]
-    arm, b, T_s, T_g, g, start = easy
+    _, b, T_s, T_g, g, start = easy
     far = T_g.copy()
     far[:2, 3] = [2.5, 1.5]
     out = _plan(b, "pick_place", T_s, far, g, start.solutions(g))
@@ -171,13 +177,13 @@ def test_unreachable_goal_is_no_ik_goal(easy) -> None:  # type: ignore[no-untype
 
 
 def test_no_grasp_configuration_is_no_ik_start(easy) -> None:  # type: ignore[no-untyped-def]
-    arm, b, T_s, T_g, g, _ = easy
+    _, b, T_s, T_g, g, _ = easy
     out = _plan(b, "pick_place", T_s, T_g, g, np.zeros((0, 7)))
     assert not out.success and out.failure_reason == "no_ik_start"
 
 
 def test_unknown_task_is_refused(easy) -> None:  # type: ignore[no-untyped-def]
-    arm, b, T_s, T_g, g, start = easy
+    _, b, T_s, T_g, g, start = easy
     n0 = b.checker.n_checks
     with pytest.raises(ConfigError, match="pick_place or pour"):
         _plan(b, "fly", T_s, T_g, g, start.solutions(g))
@@ -186,11 +192,16 @@ def test_unknown_task_is_refused(easy) -> None:  # type: ignore[no-untyped-def]
 
 def test_planner_config_rejects_unknown_names_and_bad_values() -> None:
     with pytest.raises(UnknownNameError) as e:
-        PlannerConfig(planner="nope")
+        PlannerConfig("nope")  # the planner's name is the first field
     assert "RRTConnect" in str(e.value) and "\n" not in str(e.value)
-    assert PlannerConfig(planner="rrtconnect").planner == "rrtconnect"  # case-insensitive
+    PlannerConfig("rrtconnect")  # case-insensitive
     assert "RRT" in PLANNERS
-    for kw in ({"time_limit_s": 0.0}, {"validate_step_rad": -1.0}, {"lift_height": -0.1}, {"max_goal_configs": 0}):
+    for kw in (
+        {"time_limit_s": 0.0},
+        {"validate_step_rad": -1.0},
+        {"lift_height": -0.1},
+        {"max_goal_configs": 0},
+    ):
         with pytest.raises(ConfigError):
             PlannerConfig(**kw)  # type: ignore[arg-type]
 

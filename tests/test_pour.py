@@ -13,7 +13,9 @@ UP = np.array([0.0, 0.0, 1.0])
 TILTS = np.deg2rad([0.0, 10.0, 15.0, 30.0])
 
 
-def _poses(n: int = 12, tilts: np.ndarray = TILTS, c=(0.6, -0.2, 0.722), R=(0.08, 0.07), P=(0.037, 0.25), delta=0.03):  # type: ignore[no-untyped-def]
+def _poses(
+    n: int = 12, tilts: np.ndarray = TILTS, c=(0.6, -0.2, 0.722), R=(0.08, 0.07), P=(0.037, 0.25), delta=0.03
+):  # type: ignore[no-untyped-def]
     T, th, ti = pour_poses(c, R[0], R[1], P[0], P[1], n, tilts, delta)
     return np.asarray(c, dtype=float), T, th, ti
 
@@ -65,12 +67,14 @@ def test_poses_are_tangent_to_the_receiver_perimeter() -> None:
     np.testing.assert_allclose(np.einsum("ij,ij->i", x, tangent), 0.0, atol=1e-12)
 
 
-@pytest.mark.parametrize("receiver, poured", [("red_bowl", "pringles"), ("red_cup", "white_cup"), ("red_plate", "soft_scrub")])
+@pytest.mark.parametrize(
+    "receiver, poured", [("red_bowl", "pringles"), ("red_cup", "white_cup"), ("red_plate", "soft_scrub")]
+)
 def test_opening_centre_at_the_documented_radius_and_height(receiver: str, poured: str) -> None:
     rec, pou = load_object(receiver), load_object(poured)
     c = np.array([0.55, -0.35, 0.722])
     delta = 0.03
-    T, th, ti = pour_poses(c, rec.radius, rec.height, pou.radius, pou.height, 8, TILTS, delta)
+    T, _, ti = pour_poses(c, rec.radius, rec.height, pou.radius, pou.height, 8, TILTS, delta)
     z = T[:, :3, 2]
     opening = T[:, :3, 3] + pou.height * z
     r_m = pour_radius(rec.radius, pou.radius)
@@ -106,7 +110,9 @@ def test_bad_number_of_guesses_is_refused(n: float) -> None:
         _poses(n=n)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("bad", [{"R": (0.0, 0.07)}, {"R": (0.08, -1.0)}, {"P": (0.03, np.inf)}, {"delta": -0.01}])
+@pytest.mark.parametrize(
+    "bad", [{"R": (0.0, 0.07)}, {"R": (0.08, -1.0)}, {"P": (0.03, np.inf)}, {"delta": -0.01}]
+)
 def test_bad_sizes_are_refused(bad: dict) -> None:
     with pytest.raises(ConfigError):
         _poses(**bad)

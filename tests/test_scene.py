@@ -28,7 +28,8 @@ def _objects_with_role(role: str) -> list[str]:
 PICK_PLACE = _objects_with_role("pick_place")
 POURED = _objects_with_role("poured")
 RECEIVERS = _objects_with_role("receiver")
-KINDS = [(o, f, None) for o in PICK_PLACE for f in FIXTURES] + [(o, "none", r) for o in POURED for r in RECEIVERS]
+KINDS: list[tuple[str, str, str | None]] = [(o, f, None) for o in PICK_PLACE for f in FIXTURES]
+KINDS += [(o, "none", r) for o in POURED for r in RECEIVERS]
 
 
 @pytest.fixture(scope="module")
@@ -51,12 +52,15 @@ def place_task(world: World) -> np.ndarray:
 
 
 def free_configuration_above(world: World, arm: Arm, T_obj: np.ndarray) -> np.ndarray:
-    """A collision-free arm configuration with the hand pointing down 25 cm above the object's top."""
-    T_hand = spatial.make_T(np.diag([1.0, -1.0, -1.0]), T_obj[:3, 3] + [0, 0, world.object_model.height + 0.25])
-    sols = arm.ik(T_hand)
-    free = CollisionChecker(world).free_mask(sols)
-    assert free.any(), "no free configuration above the object"
-    return sols[free][0]
+    """A collision-free arm configuration with the hand pointing down 5-30 cm above the object's top."""
+    checker = CollisionChecker(world)
+    top = T_obj[:3, 3] + [0.0, 0.0, world.object_model.height]
+    for lift in (0.3, 0.2, 0.1, 0.05):
+        sols = arm.ik(spatial.make_T(np.diag([1.0, -1.0, -1.0]), top + np.array([0.0, 0.0, lift])))
+        free = checker.free_mask(sols) if len(sols) else np.zeros(0, bool)
+        if free.any():
+            return sols[free][0]
+    raise AssertionError("no free configuration above the object")
 
 
 def test_catalog_covers_every_role() -> None:
@@ -65,7 +69,9 @@ def test_catalog_covers_every_role() -> None:
 
 
 @pytest.mark.parametrize(("obj", "fixture", "receiver"), KINDS)
-def test_scene_compiles_and_steps_without_warnings(arm: Arm, obj: str, fixture: str, receiver: str | None) -> None:
+def test_scene_compiles_and_steps_without_warnings(
+    arm: Arm, obj: str, fixture: str, receiver: str | None
+) -> None:
     """Paper objects with every fixture, poured objects with every receiver: 1 s of simulation with
     small random set points around a free configuration (hand open), objects resting on the table."""
     world = World(WorldSpec(object=obj, fixture=fixture, receiver=receiver))
@@ -104,9 +110,7 @@ def test_world_fk_equals_load_arm_fk(arm: Arm) -> None:
     lim = arm.joint_limits
     for q in rng.uniform(lim[:, 0], lim[:, 1], size=(200, 7)):
         np.testing.assert_allclose(world.fk(q), arm.fk(q), atol=1e-12)
-        np.testing.assert_allclose(
-            world.fk(q, "attachment_site"), arm.fk(q, "attachment_site"), atol=1e-12
-        )
+        np.testing.assert_allclose(world.fk(q, "attachment_site"), arm.fk(q, "attachment_site"), atol=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -160,12 +164,14 @@ def test_object_collides_with_table_box_and_receiver() -> None:
     box_top = z_top + 2 * SC.box_half_extents[2]
     assert not can.object_collides(upright(OBJECT_XY, z_top + SC.clearance))
     assert can.object_collides(upright(OBJECT_XY, z_top - 0.01))  # sunk 1 cm into the table
-    assert can.object_collides(upright(OBJECT_XY, z_top - 0.3))  # deep inside the table top and below
+    assert can.object_collides(upright(OBJECT_XY, z_top - 0.05))  # bottom 1 cm above the slab's underside
+    assert not can.object_collides(upright(OBJECT_XY, z_top - 0.3))  # wholly under the top, between the legs
     assert can.object_collides(upright(FIXTURE_XY, z_top + SC.clearance))  # inside the closed box
-    assert can.object_collides(upright((FIXTURE_XY[0] + 0.12, FIXTURE_XY[1]), z_top + SC.clearance))  # cuts a side
+    side = (FIXTURE_XY[0] + SC.box_half_extents[0] + 0.02, FIXTURE_XY[1])
+    assert can.object_collides(upright(side, z_top + SC.clearance))  # cuts into a side of the box
     assert not can.object_collides(upright(FIXTURE_XY, box_top + SC.clearance))  # resting on the box
     assert can.object_collides(upright(FIXTURE_XY, box_top - 0.005))  # sunk into the box's lid
-    # The probe leaves the world as it was: collision bits restored, the object still parked.
+    # The probe leaves the world as it was: collision bits unchanged, the object still parked.
     np.testing.assert_array_equal(can.model.geom_contype, bits[0])
     np.testing.assert_array_equal(can.model.geom_conaffinity, bits[1])
     assert can.data.mocap_pos[can.object_mocap][2] < -1.0
@@ -180,6 +186,10 @@ def test_object_collides_with_table_box_and_receiver() -> None:
 
     pour = World(WorldSpec(object="pringles", receiver="red_bowl"))
     pour.set_receiver_pose(upright(FIXTURE_XY, z_top + SC.clearance))
-    bowl_h = load_object("red_bowl").height
-    assert pour.object_collides(upright(FIXTURE_XY, z_top + 0.02))  # cuts the bowl's rim and bottom
-    assert not pour.object_collides(upright(FIXTURE_XY, z_top + bowl_h + 0.02))  # hovers above it
+    bowl = load_object("red_bowl")
+    bowl_floor = z_top + SC.clearance + bowl.size["bottom_thickness"]
+    rim = (FIXTURE_XY[0] + bowl.radius, FIXTURE_XY[1])
+    assert pour.object_collides(upright(rim, z_top + 0.01))  # straddles the bowl's wall
+    assert pour.object_collides(upright(FIXTURE_XY, bowl_floor - 0.003))  # sunk into the bowl's bottom
+    assert not pour.object_collides(upright(FIXTURE_XY, bowl_floor + 0.003))  # stands in the open cavity
+    assert not pour.object_collides(upright(FIXTURE_XY, z_top + bowl.height + 0.02))  # hovers above it

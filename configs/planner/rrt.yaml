@@ -2,6 +2,8 @@
 name: RRT
 time_limit_s: 2.0
 simplify: true
+simplify_checks: 1500        # validity checks spent shortcutting the OMPL path (a count, not a clock: reproducible)
+simplify_time_s: 2.0         # safety cap of the shortcutting [s]
 resolution: 0.005          # OMPL motion-check resolution (fraction of the joint-space extent, ~0.07 rad)
 validate_step_rad: 0.02
 pregrasp_distance: 0.10

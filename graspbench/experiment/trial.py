@@ -79,6 +79,18 @@ class StudySettings:
                 raise UnknownNameError("selection", s, metric.selection_rules())
         if not self.selections:
             raise ConfigError("at least one selection rule is needed")
+        # A sampling region off the table is refused here, before any world is built.
+        centre, half = np.asarray(self.scene.table_center), np.asarray(self.scene.table_size) / 2
+        for task, cfg in (("pick_place", self.pick_place), ("pour", self.pour)):
+            lo = np.maximum([cfg.region_x[0], cfg.region_y[0]], centre - half + cfg.edge_margin)
+            hi = np.minimum([cfg.region_x[1], cfg.region_y[1]], centre + half - cfg.edge_margin)
+            if np.any(lo > hi):
+                (x0, y0), (x1, y1) = centre - half, centre + half
+                raise ConfigError(
+                    f"task.{task}.region_x {tuple(cfg.region_x)} / region_y {tuple(cfg.region_y)} lie off "
+                    f"the table top (x {x0:.3f}..{x1:.3f}, y {y0:.3f}..{y1:.3f} m, "
+                    f"edge margin {cfg.edge_margin} m)"
+                )
 
 
 def validate_key(key: TrialKey) -> None:
@@ -144,7 +156,9 @@ def _bench(settings: StudySettings, key: TrialKey) -> tuple[Arm, _Bench]:
         ready = spatial.make_T(np.diag([1.0, -1.0, -1.0]), settings.ready_pos)
         q_home = home_configuration(arm, checker, ready)
         planner = TaskPlanner(arm, checker, settings.planner, q_home)
-        _BENCHES[ck] = _Bench(world, checker, grasps, T_oh, pre, metric.m_g(T_oh, world.object_model.com), planner)
+        _BENCHES[ck] = _Bench(
+            world, checker, grasps, T_oh, pre, metric.m_g(T_oh, world.object_model.com), planner
+        )
     return arm, _BENCHES[ck]
 
 
@@ -153,8 +167,13 @@ def _upright(xy: np.ndarray, yaw: float, z: float) -> np.ndarray:
     return spatial.make_T(spatial.rot_z(yaw), [xy[0], xy[1], z])
 
 
-def _sample_xy(rng: np.random.Generator, region_x: tuple[float, float], region_y: tuple[float, float],
-               scene: SceneConfig, margin: float) -> np.ndarray:
+def _sample_xy(
+    rng: np.random.Generator,
+    region_x: tuple[float, float],
+    region_y: tuple[float, float],
+    scene: SceneConfig,
+    margin: float,
+) -> np.ndarray:
     for _ in range(1000):
         xy = np.array([rng.uniform(*region_x), rng.uniform(*region_y)])
         if scene.on_table(xy, margin):
@@ -201,8 +220,11 @@ def sample_instance(settings: StudySettings, key: TrialKey, arm: Arm, b: _Bench)
     obj = w.object_model
     z_table = sc.table_top_z + sc.clearance
     pp, po = settings.pick_place, settings.pour
-    cfg_region = (pp.region_x, pp.region_y, pp.edge_margin) if key.task == "pick_place" else (
-        po.region_x, po.region_y, po.edge_margin)
+    cfg_region = (
+        (pp.region_x, pp.region_y, pp.edge_margin)
+        if key.task == "pick_place"
+        else (po.region_x, po.region_y, po.edge_margin)
+    )
     max_draws = pp.max_resample if key.task == "pick_place" else po.max_resample
     for n in range(max_draws):
         w.detach()
@@ -211,12 +233,17 @@ def sample_instance(settings: StudySettings, key: TrialKey, arm: Arm, b: _Bench)
         T_fix = T_rec = None
         p_goal = None
         if key.task == "pick_place":
-            fixture_r = {"none": 0.0, "box": float(np.hypot(*sc.box_half_extents[:2])),
-                         "open_box": float(np.hypot(*sc.open_box_inner[:2])) + sc.open_box_wall}[_fixture(key.variant)]
+            fixture_r = {
+                "none": 0.0,
+                "box": float(np.hypot(*sc.box_half_extents[:2])),
+                "open_box": float(np.hypot(*sc.open_box_inner[:2])) + sc.open_box_wall,
+            }[_fixture(key.variant)]
             sep = max(pp.min_separation, fixture_r + obj.radius + 0.02)
             xy_g = None
             for _ in range(200):
-                cand = _sample_xy(rng, pp.region_x, pp.region_y, sc, pp.edge_margin + max(obj.radius, fixture_r))
+                cand = _sample_xy(
+                    rng, pp.region_x, pp.region_y, sc, pp.edge_margin + max(obj.radius, fixture_r)
+                )
                 if np.linalg.norm(cand - xy_s) >= sep:
                     xy_g = cand
                     break
@@ -246,8 +273,9 @@ def sample_instance(settings: StudySettings, key: TrialKey, arm: Arm, b: _Bench)
             if xy_r is None:
                 continue
             T_rec = _upright(xy_r, rng.uniform(-np.pi, np.pi), z_table)
-            options, _, _ = pour_poses(T_rec[:3, 3], rec.radius, rec.height, obj.radius, obj.height,
-                                       po.n_guesses, po.tilts, po.delta)
+            options, _, _ = pour_poses(
+                T_rec[:3, 3], rec.radius, rec.height, obj.radius, obj.height, po.n_guesses, po.tilts, po.delta
+            )
             # Try the guesses on the robot's side of the receiver first (closest to the shoulder).
             d = np.linalg.norm(options[:, :3, 3] - w.shoulder_point, axis=1)
             options = options[np.argsort(d, kind="stable")]
@@ -360,7 +388,9 @@ def run_trial(settings: StudySettings, key: TrialKey) -> list[dict[str, Any]]:
             m_a_start=int(m_a_s[g]),
             m_a_goal=int(m_a_g[g]),
             n_checks=int(out.n_checks),
-            segment_times_s=json.dumps({k: round(v, 6) for k, v in out.segment_times_s.items()}, sort_keys=True),
+            segment_times_s=json.dumps(
+                {k: round(v, 6) for k, v in out.segment_times_s.items()}, sort_keys=True
+            ),
         )
         rows.append(row)
     return rows

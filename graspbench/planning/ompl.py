@@ -10,7 +10,9 @@ limits, given a validity check of single configurations. The sequence of one cal
 4. Otherwise OMPL plans in a real-vector space with the joint limits as bounds. Only an exact solution
    counts. Planning stops at the first exact solution unless ``optimize=True`` (then anytime planners
    refine until the budget ends), or when ``time_limit_s`` or the optional ``max_checks`` budget runs out.
-5. The path is shortcut by OMPL's simplifier (bounded; ``simplify_time_s`` caps it).
+5. The path is shortcut by OMPL's simplifier, stopped by a budget of validity checks
+   (``simplify_checks``) so that the result depends on the seed, not on the clock;
+   ``simplify_time_s`` is only a safety cap.
 6. The result is densified so that no joint moves more than ``validate_step_rad`` between rows and every
    row is re-checked (batched with ``free_mask`` if given). OMPL's motion checks sample a segment at a
    resolution relative to the space's extent and can step over thin obstacles; a path that fails here
@@ -291,6 +293,7 @@ def _solve(
     simplify_time_s: float,
     max_checks: int | None,
     optimize: bool,
+    simplify_checks: int = 4000,
 ) -> tuple[list[np.ndarray], Reason]:
     """Run OMPL; returns candidate vertex arrays (simplified first, then raw) and a failure reason."""
     dof = len(qs)
@@ -341,7 +344,12 @@ def _solve(
     raw = vertices()
     if not simplify:
         return [raw], ""
-    ss.simplifySolution(ob.timedPlannerTerminationCondition(simplify_time_s))
+    # OMPL's full simplification, stopped by a budget of validity checks rather than by the clock,
+    # so the result depends on the seed alone (simplifySolution(t) stops on wall time, so its path
+    # would depend on the machine's load). simplify_time_s remains a safety cap.
+    n_limit = checker.n + int(simplify_checks)
+    t_end = time.perf_counter() + simplify_time_s
+    ss.simplifySolution(ob.PlannerTerminationCondition(lambda: checker.n >= n_limit or time.perf_counter() > t_end))
     return [vertices(), raw], ""
 
 
@@ -356,11 +364,12 @@ def plan(
     seed: int = 0,
     resolution: float = 0.01,
     simplify: bool = True,
-    simplify_time_s: float = 0.1,
+    simplify_time_s: float = 1.0,
     validate_step_rad: float = 0.01,
     free_mask: Callable[[np.ndarray], np.ndarray] | None = None,
     max_checks: int | None = None,
     optimize: bool = False,
+    simplify_checks: int = 4000,
 ) -> PlanResult:
     """Plan a collision-free joint path from ``q_start`` to ``q_goal`` (see the module docstring).
 
@@ -374,7 +383,8 @@ def plan(
         seed: Seed of OMPL's random generators, in [0, 2**32 - 2].
         resolution: OMPL's state validity checking resolution, as a fraction of the space's extent.
         simplify: Shortcut the planner's path with OMPL's path simplifier.
-        simplify_time_s: Wall-time cap of the simplification [s].
+        simplify_time_s: Safety cap of the simplification [s]; it ends by its step counts long before.
+        simplify_checks: Budget of validity checks of the simplification (its reproducible limit).
         validate_step_rad: Largest joint step between re-validated waypoints of the result [rad].
         free_mask: Optional batched check (N, dof) -> (N,) bool, used instead of ``is_valid`` for the
             straight-line test and the dense re-validation.
@@ -431,6 +441,7 @@ def plan(
         simplify_time_s=simplify_time_s,
         max_checks=max_checks,
         optimize=optimize,
+        simplify_checks=simplify_checks,
     )
     if not candidates:
         return result(False, None, reason)

@@ -33,9 +33,12 @@ class PlannerConfig:
     """Motion-planning settings of a task (lengths [m], angles [rad] unless noted).
 
     Attributes:
-        planner: OMPL geometric planner name (RRTConnect, RRT (the paper's), RRTstar, PRM, ...).
+        name: OMPL geometric planner name (RRTConnect, RRT (the paper's), RRTstar, PRM, ...).
         time_limit_s: Planning budget of each OMPL segment [s].
         simplify: Shortcut the OMPL paths.
+        simplify_checks: Budget of validity checks of OMPL's path simplification: its limit, so
+            that the simplified path depends on the seed alone, not on the machine's speed.
+        simplify_time_s: Safety cap of the simplification [s], far above what the budget costs.
         resolution: OMPL's motion-validation resolution (fraction of the space's extent).
         validate_step_rad: Largest joint step of the final dense re-validation [rad].
         pregrasp_distance: Stand-off of the pre-grasp and retreat poses along the approach axis.
@@ -47,9 +50,11 @@ class PlannerConfig:
         return_home: Plan the final motion back to the home configuration.
     """
 
-    planner: str = "RRTConnect"
+    name: str = "RRTConnect"
     time_limit_s: float = 1.0
     simplify: bool = True
+    simplify_checks: int = 1500
+    simplify_time_s: float = 2.0
     resolution: float = 0.005
     validate_step_rad: float = 0.02
     pregrasp_distance: float = 0.10
@@ -63,9 +68,9 @@ class PlannerConfig:
         from graspbench.errors import UnknownNameError
 
         names = {p.lower(): p for p in PLANNERS}
-        if self.planner.lower() not in names:
-            raise UnknownNameError("planner", self.planner, PLANNERS)
-        for name in ("time_limit_s", "resolution", "validate_step_rad", "psi_step_deg"):
+        if self.name.lower() not in names:
+            raise UnknownNameError("planner", self.name, PLANNERS)
+        for name in ("time_limit_s", "simplify_time_s", "resolution", "validate_step_rad", "psi_step_deg"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"planner.{name} must be positive, got {v}")
@@ -73,6 +78,8 @@ class PlannerConfig:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ConfigError(f"planner.{name} must be non-negative, got {v}")
+        if self.simplify_checks < 0:
+            raise ConfigError(f"planner.simplify_checks must be non-negative, got {self.simplify_checks}")
         if self.max_goal_configs <= 0:
             raise ConfigError(f"planner.max_goal_configs must be positive, got {self.max_goal_configs}")
 
@@ -153,7 +160,9 @@ class TaskPlanner:
         q_home: Home configuration (7,) [rad] where every task starts and ends.
     """
 
-    def __init__(self, arm: Arm, checker: CollisionChecker, cfg: PlannerConfig, q_home: npt.ArrayLike) -> None:
+    def __init__(
+        self, arm: Arm, checker: CollisionChecker, cfg: PlannerConfig, q_home: npt.ArrayLike
+    ) -> None:
         self.arm = arm
         self.checker = checker
         self.world = checker.world
@@ -161,7 +170,7 @@ class TaskPlanner:
         self.q_home = np.asarray(q_home, dtype=float)
         self.psi = psi_grid(np.deg2rad(cfg.psi_step_deg))
         self.bounds = arm.joint_limits
-        self._planner_name = {p.lower(): p for p in PLANNERS}[cfg.planner.lower()]
+        self._planner_name = {p.lower(): p for p in PLANNERS}[cfg.name.lower()]
         extent = float(np.linalg.norm(np.diff(self.bounds, axis=1)))
         self._extent = extent
         self._resolution = cfg.resolution
@@ -200,7 +209,9 @@ class TaskPlanner:
             if res.success or res.reason != "invalid_path":
                 break
         if not res.success:
-            raise _Fail(f"{'plan_timeout' if res.reason in ('timeout', 'approximate') else res.reason}:{name}")
+            raise _Fail(
+                f"{'plan_timeout' if res.reason in ('timeout', 'approximate') else res.reason}:{name}"
+            )
         return res.path
 
     def _link(self, name: str, qa: np.ndarray, qb: np.ndarray, seed: int) -> tuple[np.ndarray, bool]:
@@ -281,8 +292,11 @@ class TaskPlanner:
             backs = [spatial.translation([0.0, 0.0, -d]) for d in _fallbacks(self.cfg.pregrasp_distance)]
             T_grasp = T_s @ T_oh
             # --- grasp configuration with a free pre-grasp and approach (shorter stand-off if needed).
-            Qg = self._nearest(np.asarray(q_grasp_candidates, dtype=float).reshape(-1, 7), self.q_home,
-                               self.cfg.max_goal_configs)
+            Qg = self._nearest(
+                np.asarray(q_grasp_candidates, dtype=float).reshape(-1, 7),
+                self.q_home,
+                self.cfg.max_goal_configs,
+            )
             chosen = None
             for back in backs:
                 for q_g in Qg:
@@ -416,7 +430,9 @@ class TaskPlanner:
         axis = axis / n if n > 1e-9 else T_g[:3, 1]
         a = np.deg2rad(self.cfg.pour_tilt_deg)
         R = _axis_angle(axis, -a)  # lowers the opening
-        T_tilt = spatial.translation(opening) @ spatial.make_T(R, [0.0, 0.0, 0.0]) @ spatial.translation(-opening)
+        T_tilt = (
+            spatial.translation(opening) @ spatial.make_T(R, [0.0, 0.0, 0.0]) @ spatial.translation(-opening)
+        )
         chosen = None
         for q_p in self._goal_configs(T_pour, q_lift):
             if a <= 0:

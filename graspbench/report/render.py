@@ -23,7 +23,9 @@ def _renderer(model: object, width: int, height: int) -> object:
         raise GraspbenchError(f"offscreen rendering failed ({exc}); set MUJOCO_GL=egl or osmesa") from exc
 
 
-def render_world(world: object, q: npt.ArrayLike, camera: str = "overview", width: int = 640, height: int = 480) -> np.ndarray:
+def render_world(
+    world: object, q: npt.ArrayLike, camera: str = "overview", width: int = 640, height: int = 480
+) -> np.ndarray:
     """An RGB image (H, W, 3) of a world with the arm at ``q`` (7,) [rad]."""
     import mujoco
 
@@ -79,12 +81,16 @@ def render_default_scene(out: Path, object_name: str = "master_chef_can") -> Pat
     arm = load_arm(settings.robot)
     checker = CollisionChecker(world)
     q_home = home_configuration(arm, checker, spatial.make_T(np.diag([1.0, -1.0, -1.0]), settings.ready_pos))
-    world.set_object_pose(spatial.translation([0.55, -0.35, settings.scene.table_top_z + settings.scene.clearance]))
+    world.set_object_pose(
+        spatial.translation([0.55, -0.35, settings.scene.table_top_z + settings.scene.clearance])
+    )
     imgs = [render_world(world, q_home, cam) for cam in ("overview", "front")]
     return save_png(grid(imgs, 2), out)
 
 
-def render_trial(settings: object, key: object, out: Path, selections: Sequence[str] = ("avg", "worst")) -> Path:
+def render_trial(
+    settings: object, key: object, out: Path, selections: Sequence[str] = ("avg", "worst")
+) -> Path:
     """A PNG of one trial: for each selection, the arm at the grasp (start) and at the goal.
 
     Rows are the selections (by default the best grasp by the averaged m_ag and the worst),

@@ -45,7 +45,9 @@ def yaw_offsets(gamma: float, n: int) -> np.ndarray:
     return gamma * np.arange(int(n) + 1) / int(n)
 
 
-def goal_pose_options(T_world_start: npt.ArrayLike, p_goal: npt.ArrayLike, gamma: float, n: int) -> np.ndarray:
+def goal_pose_options(
+    T_world_start: npt.ArrayLike, p_goal: npt.ArrayLike, gamma: float, n: int
+) -> np.ndarray:
     """Candidate goal poses (N+1, 4, 4): ``Rz(γ_i) · R_start`` at the goal position, upright."""
     T_s = spatial.validate_T(T_world_start, "T_world_start")
     p = np.asarray(p_goal, dtype=float)
@@ -84,11 +86,15 @@ class PickPlaceConfig:
         for name in ("region_x", "region_y"):
             lo, hi = getattr(self, name)
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise ConfigError(f"task.{name} must be (min, max) with min < max, got {getattr(self, name)}")
+                raise ConfigError(
+                    f"task.pick_place.{name} must be (min, max) with min < max, got {getattr(self, name)}"
+                )
         if not (self.min_separation >= 0 and self.edge_margin >= 0):
-            raise ConfigError("task.min_separation and task.edge_margin must be non-negative")
+            raise ConfigError(
+                "task.pick_place.min_separation and task.pick_place.edge_margin must be non-negative"
+            )
         if self.max_resample <= 0:
-            raise ConfigError(f"task.max_resample must be positive, got {self.max_resample}")
+            raise ConfigError(f"task.pick_place.max_resample must be positive, got {self.max_resample}")
 
     @property
     def fixture(self) -> str:

@@ -27,6 +27,8 @@ from graspbench.errors import ConfigError
 
 POURED = ("pringles", "white_cup", "soft_scrub")
 RECEIVERS = ("red_cup", "red_plate", "red_bowl")
+DEFAULT_TILTS = (0.0, float(np.deg2rad(15.0)), float(np.deg2rad(30.0)))
+"""Tilts of the poured object's main axis below the horizontal [rad]."""
 
 
 def pour_radius(receiver_radius: float, poured_radius: float) -> float:
@@ -41,7 +43,7 @@ def pour_poses(
     poured_radius: float,
     poured_height: float,
     n: int,
-    tilts: npt.ArrayLike = (0.0, np.deg2rad(15.0), np.deg2rad(30.0)),
+    tilts: npt.ArrayLike = DEFAULT_TILTS,
     delta: float = 0.03,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Algorithm 3's goal guesses as poses of the poured object.
@@ -61,8 +63,15 @@ def pour_poses(
     if int(n) != n or n <= 0:
         raise ConfigError(f"number of pouring goal guesses N must be a positive integer, got {n}")
     tilts = np.atleast_1d(np.asarray(tilts, dtype=float))
-    if tilts.size == 0 or np.any(~np.isfinite(tilts)) or np.any(tilts < -1e-12) or np.any(tilts > np.pi / 6 + 1e-12):
-        raise ConfigError(f"pouring tilts must be in [0, 30] degrees below the horizontal, got {np.rad2deg(tilts)}")
+    if (
+        tilts.size == 0
+        or np.any(~np.isfinite(tilts))
+        or np.any(tilts < -1e-12)
+        or np.any(tilts > np.pi / 6 + 1e-12)
+    ):
+        raise ConfigError(
+            f"pouring tilts must be in [0, 30] degrees below the horizontal, got {np.rad2deg(tilts)}"
+        )
     for name, v in (
         ("receiver_radius", receiver_radius),
         ("receiver_height", receiver_height),
@@ -81,7 +90,9 @@ def pour_poses(
     radial = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], axis=-1)
     up = np.array([0.0, 0.0, 1.0])
     cos_t = np.cos(ti)[:, None]
-    opening = c + (r_m - poured_radius * cos_t) * radial + (receiver_height + delta + poured_radius * cos_t) * up
+    opening = (
+        c + (r_m - poured_radius * cos_t) * radial + (receiver_height + delta + poured_radius * cos_t) * up
+    )
     z_axis = -np.cos(ti)[:, None] * radial - np.sin(ti)[:, None] * up  # towards R, tilted down
     x_axis = -np.sin(ti)[:, None] * radial + np.cos(ti)[:, None] * up  # upward normal of z
     y_axis = np.cross(z_axis, x_axis)
@@ -121,16 +132,18 @@ class PourConfig:
         if self.receiver not in RECEIVERS:
             raise UnknownNameError("receiver", self.receiver, RECEIVERS)
         if int(self.n_guesses) != self.n_guesses or self.n_guesses <= 0:
-            raise ConfigError(f"task.n_guesses (N) must be a positive integer, got {self.n_guesses}")
+            raise ConfigError(f"task.pour.n_guesses (N) must be a positive integer, got {self.n_guesses}")
         t = np.asarray(self.tilts_deg, dtype=float)
         if t.size == 0 or np.any(t < 0) or np.any(t > 30):
-            raise ConfigError(f"task.tilts_deg must be within [0, 30], got {list(self.tilts_deg)}")
+            raise ConfigError(f"task.pour.tilts_deg must be within [0, 30], got {list(self.tilts_deg)}")
         for name in ("region_x", "region_y"):
             lo, hi = getattr(self, name)
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise ConfigError(f"task.{name} must be (min, max) with min < max, got {getattr(self, name)}")
+                raise ConfigError(
+                    f"task.pour.{name} must be (min, max) with min < max, got {getattr(self, name)}"
+                )
         if self.max_resample <= 0:
-            raise ConfigError(f"task.max_resample must be positive, got {self.max_resample}")
+            raise ConfigError(f"task.pour.max_resample must be positive, got {self.max_resample}")
 
     @property
     def tilts(self) -> np.ndarray:

@@ -123,7 +123,9 @@ def _add_box(
     pos: Sequence[float] = (0.0, 0.0, 0.0),
     rgba: Sequence[float] = (0.6, 0.6, 0.6, 1.0),
 ) -> mujoco.MjsGeom:
-    g = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), pos=list(pos), rgba=list(rgba))
+    g = body.add_geom(
+        name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), pos=list(pos), rgba=list(rgba)
+    )
     _set_bits(g, ENV_BITS)
     g.group = 1
     return g
@@ -178,7 +180,9 @@ def build_spec(world: WorldSpec) -> mujoco.MjSpec:
     spec.add_material(name="grid", texrepeat=[5, 5], reflectance=0.1, textures=["", "grid"])
     floor = wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="grid")
     _set_bits(floor, ENV_BITS)
-    wb.add_light(name="key", pos=[0.5, -0.5, 3.0], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    wb.add_light(
+        name="key", pos=[0.5, -0.5, 3.0], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    )
     wb.add_light(name="fill", pos=[1.5, 0.5, 2.0], dir=[-0.6, -0.2, -0.8])
     wb.add_camera(name="overview", pos=[1.75, -1.35, 1.75], xyaxes=[0.62, 0.78, 0, -0.38, 0.3, 0.87])
     wb.add_camera(name="front", pos=[1.9, -0.25, 1.35], xyaxes=[0, 1, 0, -0.33, 0, 0.94])
@@ -186,15 +190,23 @@ def build_spec(world: WorldSpec) -> mujoco.MjSpec:
     # Torso and table (static, environment bits).
     _add_box(wb, "torso", sc.torso_half_extents, sc.torso_center, rgba=(0.35, 0.35, 0.4, 1.0))
     table = wb.add_body(name="table", pos=[*sc.table_center, sc.table_height - sc.table_thickness / 2])
-    _add_box(table, "table_top", [sc.table_size[0] / 2, sc.table_size[1] / 2, sc.table_thickness / 2],
-             rgba=(0.55, 0.4, 0.3, 1.0))
+    _add_box(
+        table,
+        "table_top",
+        [sc.table_size[0] / 2, sc.table_size[1] / 2, sc.table_thickness / 2],
+        rgba=(0.55, 0.4, 0.3, 1.0),
+    )
     leg_h = (sc.table_height - sc.table_thickness) / 2
     for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
         _add_box(
             table,
             f"table_leg{i}",
             [0.025, 0.025, leg_h],
-            [sx * (sc.table_size[0] / 2 - 0.04), sy * (sc.table_size[1] / 2 - 0.04), -sc.table_thickness / 2 - leg_h],
+            [
+                sx * (sc.table_size[0] / 2 - 0.04),
+                sy * (sc.table_size[1] / 2 - 0.04),
+                -sc.table_thickness / 2 - leg_h,
+            ],
             rgba=(0.45, 0.32, 0.25, 1.0),
         )
 
@@ -292,14 +304,19 @@ class World:
         self.object_geom_ids = np.array(
             [g for g in range(m.ngeom) if m.geom_bodyid[g] == m.body("object").id and m.geom_contype[g]]
         )
-        self._held_bits = (m.geom_contype[self.held_geom_ids].copy(), m.geom_conaffinity[self.held_geom_ids].copy())
+        self._held_bits = (
+            m.geom_contype[self.held_geom_ids].copy(),
+            m.geom_conaffinity[self.held_geom_ids].copy(),
+        )
         self._object_bits = (
             m.geom_contype[self.object_geom_ids].copy(),
             m.geom_conaffinity[self.object_geom_ids].copy(),
         )
         mujoco.mj_kinematics(m, self.data)
         self.T_world_base = self.body_pose(self.base_body_id)
-        self.shoulder_point = self.T_world_base[:3, :3] @ np.array([0.0, 0.0, 0.240]) + self.T_world_base[:3, 3]
+        self.shoulder_point = (
+            self.T_world_base[:3, :3] @ np.array([0.0, 0.0, 0.240]) + self.T_world_base[:3, 3]
+        )
         self.detach()
         self.hide_object()
 
@@ -349,6 +366,9 @@ class World:
         """True if the object at this pose would touch the environment (table, fixture, receiver).
 
         Used to discard goal poses that no grasp could ever realise. The robot is ignored.
+        MuJoCo's collision pipeline never pairs two bodies without degrees of freedom (the mocap
+        object against the table or a mocap fixture), so each object geom is measured against
+        each environment geom with ``mj_geomDistance`` instead.
         """
         m = self.model
         d = self._probe_data
@@ -358,20 +378,16 @@ class World:
         T = spatial.validate_T(T_world_object)
         d.mocap_pos[self.object_mocap] = T[:3, 3]
         d.mocap_quat[self.object_mocap] = spatial.R_to_quat(T[:3, :3])
-        ids = self.object_geom_ids
-        saved = m.geom_contype[ids].copy(), m.geom_conaffinity[ids].copy()
-        try:
-            m.geom_contype[ids] = ROBOT_BITS[0]
-            m.geom_conaffinity[ids] = ROBOT_BITS[1]
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_collision(m, d)
-        finally:
-            m.geom_contype[ids], m.geom_conaffinity[ids] = saved
+        mujoco.mj_kinematics(m, d)
         obj_body = m.body("object").id
-        for c in d.contact[: d.ncon]:
-            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-            other = b2 if b1 == obj_body else b1 if b2 == obj_body else -1
-            if other >= 0 and m.geom_contype[c.geom2 if b1 == obj_body else c.geom1] == ENV_BITS[0]:
+        env = np.nonzero((m.geom_contype == ENV_BITS[0]) & (m.geom_bodyid != obj_body))[0]
+        ids = self.object_geom_ids
+        # Bounding-sphere prefilter (rbound 0 marks an unbounded plane).
+        gap = np.linalg.norm(d.geom_xpos[ids][:, None] - d.geom_xpos[env][None], axis=-1)
+        r_env = m.geom_rbound[env][None]
+        near = (gap <= m.geom_rbound[ids][:, None] + r_env) | (r_env == 0)
+        for i, j in zip(*np.nonzero(near), strict=True):
+            if mujoco.mj_geomDistance(m, d, int(ids[i]), int(env[j]), 0.01, None) < 0.0:
                 return True
         return False
 
@@ -415,7 +431,9 @@ class World:
         """Set the finger joints (they stay there for all later queries)."""
         q_hand = np.asarray(q_hand, dtype=float)
         if q_hand.shape != self.hand_qpos_adr.shape:
-            raise ConfigError(f"hand configuration must have {self.hand_qpos_adr.size} values, got {q_hand.shape}")
+            raise ConfigError(
+                f"hand configuration must have {self.hand_qpos_adr.size} values, got {q_hand.shape}"
+            )
         self.data.qpos[self.hand_qpos_adr] = q_hand
 
     @property

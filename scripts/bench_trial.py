@@ -1,0 +1,160 @@
+"""Benchmark: whole trials on one core, planning time per task next to the paper's.
+
+Runs trials serially with ``run_trial`` (the worlds are built in a warm-up first, as a study
+worker does once) and prints:
+
+1. trials/s on one core, per task and overall;
+2. planning time per task (median and p95 over the successful selections) next to the paper's
+   published planning times (min..max of ``plan_time_s`` over its tables' start/goal/avg rows),
+   with the ratio paper/ours;
+3. ranking time (median over the rows: m_a at the start, plus the goal guesses where the rule needs them);
+4. the split of a trial's wall time: ranking, planning, the rest (sampling, bookkeeping).
+
+Run: ``.venv/bin/python scripts/bench_trial.py [--trials 10] [--cores 1]`` (about a minute).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+REPO = Path(__file__).resolve().parent.parent
+PICK_PLACE_OBJECTS = ("master_chef_can", "pringles", "soft_scrub")
+POUR_RECEIVERS = ("red_cup", "red_bowl", "red_plate")
+POURED = "pringles"
+WARMUP_TRIAL = 10_000  # trial indices of the warm-up, away from the measured ones
+
+
+def pin_cores(n: int) -> str:
+    """Restrict this process (and MuJoCo's batch threads) to ``n`` cores; returns a description."""
+    if hasattr(os, "sched_setaffinity"):
+        cpus = sorted(os.sched_getaffinity(0))[: max(1, n)]
+        os.sched_setaffinity(0, set(cpus))
+        return f"pinned to cpu {','.join(map(str, cpus))}"
+    return "not pinned (no sched_setaffinity here)"
+
+
+def paper_plan_times() -> pd.DataFrame:
+    """The paper's plan_time_s rows (start/goal/avg selections) of every table."""
+    candidates = (REPO / "results/reference", REPO.parent / "shared/reference")
+    for path in (c / "paper_tables.csv" for c in candidates):
+        if path.exists():
+            df = pd.read_csv(path, comment="#")
+            return df[df["selection"].isin(["start", "goal", "avg"])]
+    raise FileNotFoundError("paper_tables.csv not found under results/reference or ../shared/reference")
+
+
+def keys(n: int, first: int = 0) -> list:  # list[TrialKey]
+    from graspbench.experiment.runner import TrialKey
+
+    out = []
+    for i in range(n):
+        t = first + i
+        obj = PICK_PLACE_OBJECTS[i % len(PICK_PLACE_OBJECTS)]
+        out.append(TrialKey("pick_place", "on_table", obj, None, t, 0))
+    for i in range(n):
+        t = first + i
+        out.append(TrialKey("pour", "", POURED, POUR_RECEIVERS[i % len(POUR_RECEIVERS)], t, 0))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=10, help="measured trials per task")
+    ap.add_argument("--cores", type=int, default=1, help="cores to pin the process to")
+    args = ap.parse_args()
+    if args.trials <= 0:
+        sys.exit("--trials must be positive")
+    pinned = pin_cores(args.cores)
+
+    from graspbench.experiment.trial import StudySettings, run_trial
+
+    settings = StudySettings()
+    print("== machine")
+    print(f"platform   {platform.platform()}   python {sys.version.split()[0]}")
+    print(f"cores      {os.cpu_count()} present, {pinned}; load average {os.getloadavg()[0]:.2f} (1 min)")
+    pc = settings.planner
+    print(f"planner    {pc.name}, {pc.time_limit_s} s per OMPL segment")
+
+    t0 = time.perf_counter()
+    for k in keys(len(PICK_PLACE_OBJECTS), WARMUP_TRIAL):  # one per world: builds every world once
+        run_trial(settings, k)
+    print(f"warm-up    {time.perf_counter() - t0:.1f} s (worlds, grasps, home configurations)")
+
+    rows, trials = [], []
+    for k in keys(args.trials):
+        t = time.perf_counter()
+        r = run_trial(settings, k)
+        wall = time.perf_counter() - t
+        rows.extend(r)
+        # Ranking of the trial: the largest row value (start metric + goal guesses); planning:
+        # one plan per distinct grasp (selections that pick the same grasp share it).
+        plans = {row["grasp_id"]: row["plan_time_s"] for row in r if row["grasp_id"] >= 0}
+        trials.append(
+            {
+                "task": k.task,
+                "wall_s": wall,
+                "rank_s": max(row["rank_time_s"] for row in r),
+                "plan_s": sum(plans.values()),
+                "n_plans": len(plans),
+            }
+        )
+    df, tr = pd.DataFrame(rows), pd.DataFrame(trials)
+
+    print(f"\n== trials/s on {args.cores} core(s) (serial run_trial, {args.trials} per task)")
+    print(f"{'task':<12}{'trials':>7}{'wall [s]':>10}{'trials/s':>10}{'s/trial':>9}{'plans/trial':>13}")
+    for task, g in [*tr.groupby("task", sort=False), ("all", tr)]:
+        w = g["wall_s"].sum()
+        n = len(g)
+        print(f"{task:<12}{n:>7}{w:>10.2f}{n / w:>10.2f}{w / n:>9.2f}{g['n_plans'].mean():>13.2f}")
+
+    print("\n== planning time per task [s] (successful selections) vs the paper's")
+    paper = paper_plan_times()
+    head = f"{'task':<12}{'n ok':>6}{'success':>9}{'median':>9}{'p95':>8}"
+    print(f"{head}{'paper min..max':>17}{'paper/ours':>14}")
+    for task in ("pick_place", "pour"):
+        sel = df[df["task"] == task]
+        ok = sel[sel["success"].astype(bool)]["plan_time_s"].to_numpy(float)
+        pp = paper[paper["task"] == task]["plan_time_s"]
+        lo, hi = float(pp.min()), float(pp.max())
+        if ok.size:
+            med, p95 = float(np.median(ok)), float(np.percentile(ok, 95))
+            ratio = f"{lo / med:.1f}..{hi / med:.1f}x"
+            print(
+                f"{task:<12}{ok.size:>6}{ok.size / len(sel):>9.0%}{med:>9.3f}{p95:>8.3f}"
+                f"{f'{lo:.2f}..{hi:.2f}':>17}{ratio:>14}"
+            )
+        else:
+            print(f"{task:<12}{0:>6}{0:>9.0%}{'-':>9}{'-':>8}{f'{lo:.2f}..{hi:.2f}':>17}{'-':>14}")
+    allp = paper["plan_time_s"]
+    print(f"(paper, all tables: {allp.min():.2f}..{allp.max():.2f} s)")
+
+    print("\n== ranking time [s] (per row: m_a at the start, + goal guesses for goal/avg/worst)")
+    print(f"{'task':<12}{'median':>9}{'p95':>8}")
+    for task in ("pick_place", "pour"):
+        rt = df[df["task"] == task]["rank_time_s"].to_numpy(float)
+        print(f"{task:<12}{np.median(rt):>9.3f}{np.percentile(rt, 95):>8.3f}")
+
+    print("\n== split of a trial's wall time (means per trial)")
+    print(f"{'task':<12}{'wall [s]':>9}{'ranking':>15}{'planning':>15}{'rest':>15}")
+    for task, g in [*tr.groupby("task", sort=False), ("all", tr)]:
+        w, r, p = g["wall_s"].mean(), g["rank_s"].mean(), g["plan_s"].mean()
+        rest = w - r - p
+        print(
+            f"{task:<12}{w:>9.3f}{f'{r:.3f} ({r / w:.0%})':>15}{f'{p:.3f} ({p / w:.0%})':>15}"
+            f"{f'{rest:.3f} ({rest / w:.0%})':>15}"
+        )
+    reasons = df[~df["success"].astype(bool)]["failure_reason"].value_counts()
+    if len(reasons):
+        print("\nfailure reasons: " + ", ".join(f"{k} {v}" for k, v in reasons.items()))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,297 @@
+"""Tests of the collision checker (graspbench.world.collision) on deep overlaps.
+
+Obstacles are moved onto real arm configurations: the closed box centred on a link, the open box's
+1 cm wall across a link, an object around the palm, a held object pushed into the table by IK
+steps. Batched and single queries must agree everywhere, also after attaching and detaching, and
+sphere–table contacts are cross-checked against a signed distance computed in numpy.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from graspbench import spatial
+from graspbench.grasps import Grasp, generate_grasps
+from graspbench.metric_arm import arm_metric
+from graspbench.robot.arm import Arm, load_arm
+from graspbench.robot.hand import hand_qpos_for_aperture
+from graspbench.robot.ik_srs import psi_grid
+from graspbench.world.collision import CollisionChecker
+from graspbench.world.scene import SceneConfig, World, WorldSpec
+
+SC = SceneConfig()
+T_START = spatial.make_T(np.eye(3), [0.55, -0.35, SC.table_top_z + SC.clearance])
+N_DEEP = 120  # configurations per deep-overlap case
+
+
+@pytest.fixture(scope="module")
+def arm() -> Arm:
+    return load_arm("lwa4")
+
+
+def random_free(world: World, n: int, seed: int) -> np.ndarray:
+    """``n`` random in-limit configurations that are free in ``world`` as it is now."""
+    rng = np.random.default_rng(seed)
+    lim = world.joint_limits
+    Q = rng.uniform(lim[:, 0], lim[:, 1], size=(4 * n, 7))
+    Q = Q[CollisionChecker(world).free_mask(Q)]
+    assert len(Q) >= n
+    return Q[:n]
+
+
+def geom_frame(world: World, q: np.ndarray, geom: str) -> tuple[np.ndarray, np.ndarray]:
+    """World position and rotation of a geom's frame at arm configuration ``q``."""
+    m = world.model
+    d = mujoco.MjData(m)
+    d.qpos[:7] = q
+    d.qpos[world.hand_qpos_adr] = world.q_hand
+    mujoco.mj_kinematics(m, d)
+    g = m.geom(geom).id
+    return d.geom_xpos[g].copy(), d.geom_xmat[g].reshape(3, 3).copy()
+
+
+def frame_with_x(x: np.ndarray, roll: float) -> np.ndarray:
+    """A rotation whose x axis is ``x``, rolled by ``roll`` [rad] about it."""
+    x = x / np.linalg.norm(x)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    y = np.cross(helper, x)
+    y /= np.linalg.norm(y)
+    R = np.stack([x, y, np.cross(x, y)], axis=-1)
+    return R @ spatial.rot_x(roll)
+
+
+def touches(checker: CollisionChecker, q: np.ndarray, a: str, b_prefix: str) -> bool:
+    """True if a contact pairs geom ``a`` with a geom whose name starts with ``b_prefix``."""
+    for g1, g2, _ in checker.contacts(q):
+        if (g1 == a and g2.startswith(b_prefix)) or (g2 == a and g1.startswith(b_prefix)):
+            return True
+    return False
+
+
+def best_side_grasp(arm: Arm, world: World, grasps: list[Grasp]) -> Grasp:
+    side = [g for g in grasps if g.family == "side"]
+    res = arm_metric(
+        arm,
+        CollisionChecker(world),
+        T_START,
+        np.stack([g.T_object_hand for g in side]),
+        np.stack([g.preshape for g in side]),
+        psi_grid(np.deg2rad(10.0)),
+    )
+    return side[int(np.argmax(res.m_a))]
+
+
+# ---------------------------------------------------------------------------- deep overlaps
+@pytest.mark.parametrize("link", ["forearm_collision", "upper_arm_collision"])
+def test_link_through_the_middle_of_a_box(link: str) -> None:
+    """The closed 20 x 20 x 15 cm box centred on a link's middle (random yaw): never free, and the
+    contact list names that link and the box; with the box parked again the configuration is free."""
+    world = World(WorldSpec(object="master_chef_can", fixture="box"))
+    checker = CollisionChecker(world)
+    rng = np.random.default_rng(21)
+    half_z = SC.box_half_extents[2]
+    for q in random_free(world, N_DEEP, seed=20):
+        p, _ = geom_frame(world, q, link)
+        R = spatial.rot_z(rng.uniform(-np.pi, np.pi))
+        world.set_fixture_pose(spatial.make_T(R, p - R @ [0.0, 0.0, half_z]))
+        assert not checker.is_free(q)
+        assert not checker.free_mask(q[None])[0]
+        assert touches(checker, q, link, "fixture_col")
+        world.set_fixture_pose(None)
+        assert checker.is_free(q)
+
+
+@pytest.mark.parametrize("link", ["forearm_collision", "upper_arm_collision"])
+def test_link_through_a_thin_wall(link: str) -> None:
+    """The open box's 1 cm side wall placed across a link's middle, its normal along the link axis
+    (the link pierces the wall, both ends outside): never free, and that wall is in contact."""
+    world = World(WorldSpec(object="master_chef_can", fixture="open_box"))
+    checker = CollisionChecker(world)
+    rng = np.random.default_rng(31)
+    ix, _, ih = SC.open_box_inner
+    t = SC.open_box_wall
+    wall_centre = np.array([ix + t / 2, 0.0, t + ih])  # fixture_col1 in the fixture frame
+    for q in random_free(world, N_DEEP, seed=30):
+        p, R_link = geom_frame(world, q, link)
+        R = frame_with_x(R_link[:, 2], rng.uniform(-np.pi, np.pi))
+        world.set_fixture_pose(spatial.make_T(R, p - R @ wall_centre))
+        assert not checker.is_free(q)
+        assert not checker.free_mask(q[None])[0]
+        assert touches(checker, q, link, "fixture_col1")
+        world.set_fixture_pose(None)
+        assert checker.is_free(q)
+
+
+@pytest.mark.parametrize("obj", ["master_chef_can", "cheezit", "yellow_cone", "mustard", "green_plushie"])
+def test_hand_inside_an_object(obj: str) -> None:
+    """The object's bounding-box centre put on the palm's centre, randomly oriented: never free,
+    and the palm touches the object (primitive cylinder, primitive box and mesh objects)."""
+    world = World(WorldSpec(object=obj))
+    checker = CollisionChecker(world)
+    rng = np.random.default_rng(41)
+    centre = np.array([0.0, 0.0, world.object_model.half_extents[2]])
+    for q in random_free(world, N_DEEP // 4, seed=40):
+        p, _ = geom_frame(world, q, "palm_collision")
+        R = spatial.rpy_to_R(*rng.uniform(-np.pi, np.pi, 3))
+        world.set_object_pose(spatial.make_T(R, p - R @ centre))
+        assert not checker.is_free(q)
+        assert touches(checker, q, "palm_collision", "object_col")
+        world.hide_object()
+        assert checker.is_free(q)
+
+
+# ---------------------------------------------------------------------------- batched vs single
+def test_batched_equals_single_on_random_and_near_table_configurations(arm: Arm) -> None:
+    """free_mask == [is_free] on 6000 random configurations and on every IK solution of every grasp
+    of an object on the table next to the box, each with its own hand preshape; and again after
+    attach / detach (the batch picks up the edited model)."""
+    world = World(WorldSpec(object="master_chef_can", fixture="box"))
+    checker = CollisionChecker(world, chunk=1000)  # several chunks, a ragged last one
+    world.set_object_pose(T_START)
+    world.set_fixture_pose(spatial.make_T(np.eye(3), [0.42, -0.12, SC.table_top_z]))
+    grasps = generate_grasps(world.object_model, hand_check=world)
+    pre = np.stack([g.preshape for g in grasps])
+    T_oh = np.stack([g.T_object_hand for g in grasps])
+
+    rng = np.random.default_rng(50)
+    lim = world.joint_limits
+    Q_rand = rng.uniform(lim[:, 0], lim[:, 1], size=(6000, 7))
+    H_rand = pre[rng.integers(0, len(pre), len(Q_rand))]
+    ik = arm.ik_batch(T_START @ T_oh, psi_grid(np.deg2rad(15.0)))
+    gi, ci = np.nonzero(ik.ok)
+    Q_ik, H_ik = ik.q[gi, ci], pre[gi]
+    Q = np.concatenate([Q_rand, Q_ik])
+    H = np.concatenate([H_rand, H_ik])
+
+    def single(Q: np.ndarray, H: np.ndarray) -> np.ndarray:
+        return np.array([checker.is_free(q, h) for q, h in zip(Q, H, strict=True)])
+
+    batched = checker.free_mask(Q, H)
+    np.testing.assert_array_equal(batched, single(Q, H))
+    n_rand = len(Q_rand)
+    for part in (batched[:n_rand], batched[n_rand:]):
+        assert 0.05 < part.mean() < 0.98  # both outcomes are well represented
+    assert len(Q_ik) > 2000
+
+    # A shared preshape (one row for all) equals the per-configuration form.
+    shared = checker.free_mask(Q_ik, pre[0])
+    np.testing.assert_array_equal(shared, checker.free_mask(Q_ik, np.tile(pre[0], (len(Q_ik), 1))))
+
+    # Holding the object: the batch must see the edited model.
+    world.attach(grasps[0].T_object_hand)
+    held = checker.free_mask(Q, H)
+    np.testing.assert_array_equal(held, single(Q, H))
+    assert np.any(batched & ~held)  # the held object blocks configurations that were free
+    world.detach()
+    world.set_object_pose(T_START)
+    released = checker.free_mask(Q, H)
+    np.testing.assert_array_equal(released, single(Q, H))
+    np.testing.assert_array_equal(released, batched)
+
+
+# ---------------------------------------------------------------------------- held object
+def test_held_object_hits_the_table_when_lowered(arm: Arm) -> None:
+    """Grasp the can, then lower the hand by IK steps (nearest solution to the previous step): free
+    while the held can's bottom is above the table top, not free once it is below, the contact
+    being held can vs table; released at the lowest pose, the arm and hand alone are free."""
+    world = World(WorldSpec(object="master_chef_can"))
+    checker = CollisionChecker(world)
+    world.set_object_pose(T_START)
+    grasps = generate_grasps(world.object_model, hand_check=world)
+    g = best_side_grasp(arm, world, grasps)
+    world.set_hand(g.preshape)
+    sols = arm.ik(T_START @ g.T_object_hand)
+    free = checker.free_mask(sols)
+    assert free.any()
+    q = sols[free][0]
+    world.attach(g.T_object_hand)
+    assert world.data.mocap_pos[world.object_mocap][2] < -1.0  # the free copy left the table
+    assert checker.is_free(q)
+    seen = {True: 0, False: 0}
+    for bottom_above_top in np.arange(0.03, -0.0301, -0.0025):  # [m]
+        if abs(bottom_above_top) < 1e-4:
+            continue  # exactly touching: either answer is right
+        T_obj = T_START.copy()
+        T_obj[2, 3] = SC.table_top_z + bottom_above_top
+        sols = arm.ik(T_obj @ g.T_object_hand)
+        assert len(sols)
+        q = sols[np.argmin(np.linalg.norm(sols - q, axis=1))]
+        np.testing.assert_allclose(world.fk(q), T_obj @ g.T_object_hand, atol=1e-9)
+        above = bool(bottom_above_top > 0)
+        assert checker.is_free(q) == above
+        assert checker.free_mask(q[None])[0] == above
+        if not above:
+            assert any({a, b} == {"held_col0", "table_top"} for a, b, _ in checker.contacts(q))
+        seen[above] += 1
+    assert seen[True] >= 10 and seen[False] >= 10
+    world.detach()
+    assert checker.is_free(q)
+
+
+def test_held_object_is_excluded_against_the_hand(arm: Arm) -> None:
+    """A preshape 1 cm narrower than the can presses the fingers 5 mm into it: not free against the
+    can on the table, free once the can is held (held vs hand is excluded), and free lifted up."""
+    world = World(WorldSpec(object="master_chef_can"))
+    checker = CollisionChecker(world)
+    world.set_object_pose(T_START)
+    grasps = generate_grasps(world.object_model, hand_check=world)
+    g = best_side_grasp(arm, world, grasps)
+    sols = arm.ik(T_START @ g.T_object_hand)
+    q = sols[checker.free_mask(sols, g.preshape)][0]
+    tight = hand_qpos_for_aperture(world.object_model.size["diameter"] - 0.01)
+    world.set_hand(tight)
+    assert not checker.is_free(q)
+    assert any(a.startswith("finger") and b.startswith("object_col") for a, b, _ in checker.contacts(q))
+    world.attach(g.T_object_hand)
+    assert checker.is_free(q) and checker.free_mask(q[None])[0]
+    T_up = T_START @ spatial.make_T(np.eye(3), [0.0, 0.0, 0.15]) @ g.T_object_hand
+    ups = arm.ik(T_up)
+    q_up = ups[np.argmin(np.linalg.norm(ups - q, axis=1))]
+    assert checker.is_free(q_up)
+    world.detach()
+
+
+# ---------------------------------------------------------------------------- independent cross-check
+def box_signed_distance(p: np.ndarray, centre: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Signed distance [m] of points (n, 3) to an axis-aligned box (negative inside)."""
+    q = np.abs(p - centre) - half
+    return np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
+
+
+@pytest.mark.parametrize(("sphere", "min_centre_inside"), [("wrist_collision", 20), ("elbow_collision", 0)])
+def test_sphere_table_contacts_match_numpy(sphere: str, min_centre_inside: int) -> None:
+    """Sphere links against the table top, with the distance computed in numpy from the scene
+    config: penetration > 5 mm means not free and a contact of that sphere with the table at the
+    numpy depth (the wrist cases include centres inside the 4 cm slab); clearance > 5 mm means no
+    such contact."""
+    world = World(WorldSpec(object="master_chef_can"))
+    checker = CollisionChecker(world)
+    m = world.model
+    g = m.geom(sphere).id
+    assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
+    radius = m.geom_size[g, 0]
+    centre = np.array([*SC.table_center, SC.table_height - SC.table_thickness / 2])
+    half = np.array([SC.table_size[0] / 2, SC.table_size[1] / 2, SC.table_thickness / 2])
+    rng = np.random.default_rng(60)
+    lim = world.joint_limits
+    Q = rng.uniform(lim[:, 0], lim[:, 1], size=(20000, 7))
+    d = mujoco.MjData(m)
+    P = np.empty((len(Q), 3))
+    for i, q in enumerate(Q):
+        d.qpos[:7] = q
+        mujoco.mj_kinematics(m, d)
+        P[i] = d.geom_xpos[g]
+    dist = box_signed_distance(P, centre, half) - radius
+    deep = np.nonzero(dist < -0.005)[0]
+    clear = np.nonzero(dist > 0.005)[0]
+    assert len(deep) >= 20
+    assert np.sum(box_signed_distance(P[deep], centre, half) < 0) >= min_centre_inside  # centre in the slab
+    assert not checker.free_mask(Q[deep]).any()
+    for k in deep:
+        found = [c for a, b, c in checker.contacts(Q[k]) if {a, b} == {sphere, "table_top"}]
+        assert found, f"no {sphere}-table contact at numpy depth {-dist[k]:.4f} m"
+        assert min(found) == pytest.approx(dist[k], abs=1e-6)
+    for k in clear[:: max(1, len(clear) // 400)]:
+        assert not any({a, b} == {sphere, "table_top"} for a, b, _ in checker.contacts(Q[k]))
