@@ -147,7 +147,7 @@ def _one_line(exc: BaseException) -> str:
 
 
 def precheck(overrides: list[str]) -> None:
-    """Compose the config once, outside Hydra's runner, to report bad input in one line.
+    """Compose and validate the config once, before Hydra's runner, to report bad input in one line.
 
     Raises:
         GraspbenchError: with the condensed Hydra/OmegaConf message.
@@ -157,16 +157,22 @@ def precheck(overrides: list[str]) -> None:
 
     from graspbench.paths import configs_dir
 
+    from graspbench.config import study_from_config
+
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(configs_dir()), version_base="1.3"):
-            compose("config", overrides=overrides)
+            cfg = compose("config", overrides=overrides)
     except GraspbenchError:
         raise
     except Exception as exc:
         raise GraspbenchError(_one_line(exc)) from exc
     finally:
         GlobalHydra.instance().clear()
+    # Every value and folder is checked before Hydra creates its run folder.
+    study = study_from_config(cfg)
+    _check_writable(Path(study.run_dir), "run folder")
+    _check_writable(Path(study.report_dir), "report folder")
 
 
 def main() -> None:

@@ -16,12 +16,15 @@ from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.experiment.runner import TrialKey
 from graspbench.experiment.trial import StudySettings, _bench, sample_instance
 from graspbench.metric_arm import arm_metric, first_feasible_pose
-from graspbench.planning.ompl import PLANNERS, densify
+from graspbench.planning import pipeline
+from graspbench.planning.ompl import PLANNERS, densify, plan
 from graspbench.planning.pipeline import Outcome, PlannerConfig, hand_path_length, home_configuration
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.tasks.pick_place import goal_pose_options, referential_yaw
 
-SETTINGS = StudySettings()
+# A budget no OMPL call here comes near (they need ~0.3 s): results do not depend on the load of
+# the machine the tests share.
+SETTINGS = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
 PP_KEY = TrialKey("pick_place", "on_table", "pringles", None, 0, 0)
 POUR_KEY = TrialKey("pour", "", "pringles", "red_bowl", 0, 0)
 CHECK_STEP = 0.005  # [rad], finer than the planner's own validation step
@@ -136,6 +139,27 @@ def test_planning_is_reproducible_with_a_seed(easy) -> None:  # type: ignore[no-
     assert a.success and c.success
     np.testing.assert_array_equal(a.path, c.path)
     assert a.hand_disp_m == c.hand_disp_m
+
+
+def test_the_planner_settings_reach_ompl(easy, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    _, b, T_s, T_g, g, start = easy
+    calls: list[dict] = []
+
+    def spy(*args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(kwargs)
+        return plan(*args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "plan", spy)
+    out = _plan(b, "pick_place", T_s, T_g, g, start.solutions(g))
+    assert out.success and calls
+    cfg = b.planner.cfg
+    for kw in calls:
+        assert kw["time_limit_s"] == cfg.time_limit_s
+        assert kw["simplify"] == cfg.simplify
+        # The simplification stops on its check budget, so the path does not depend on the clock.
+        assert kw["simplify_checks"] == cfg.simplify_checks
+        assert kw["simplify_time_s"] == cfg.simplify_time_s
+        assert kw["validate_step_rad"] == cfg.validate_step_rad
 
 
 def test_hand_path_length_of_short_paths(easy) -> None:  # type: ignore[no-untyped-def]

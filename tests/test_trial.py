@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -28,12 +29,15 @@ from graspbench.experiment.trial import (
     trial_rng,
     validate_key,
 )
+from graspbench.planning.pipeline import PlannerConfig
 from graspbench.tasks.pick_place import VARIANTS
 from graspbench.tasks.pour import POURED, RECEIVERS
 from graspbench.world.objects import list_objects
 
 REPO = Path(__file__).resolve().parent.parent
-SETTINGS = StudySettings()
+# A planning budget no OMPL call of these trials comes near: then nothing is stopped by the clock
+# and the records cannot depend on the load of the machine the tests share.
+SETTINGS = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
 PP_KEY = TrialKey("pick_place", "on_table", "pringles", None, 0, 0)  # every OMPL call ends well within budget
 POUR_KEY = TrialKey("pour", "", "pringles", "red_bowl", 1, 0)  # every OMPL call ends well within budget
 TIMING = ("plan_time_s", "rank_time_s", "segment_times_s")
@@ -62,7 +66,7 @@ def pp_rows() -> list[dict[str, Any]]:
 def test_a_trial_run_twice_gives_identical_records(pp_rows: list[dict[str, Any]]) -> None:
     # No planning stage stopped by the wall clock: then the records are a pure function of the key.
     assert not any(r["failure_reason"].startswith("plan_timeout") for r in pp_rows)
-    run_trial(SETTINGS, TrialKey("pick_place", "on_table", "pringles", None, 1, 0))  # another trial between
+    run_trial(SETTINGS, TrialKey("pick_place", "on_table", "pringles", None, 2, 0))  # another trial between
     again = run_trial(SETTINGS, PP_KEY)
     assert _strip(again) == _strip(pp_rows)
 
@@ -80,7 +84,9 @@ def test_a_trial_in_a_separate_process_gives_identical_records(pp_rows: list[dic
         import json
         from graspbench.experiment.runner import TrialKey
         from graspbench.experiment.trial import StudySettings, run_trial
-        rows = run_trial(StudySettings(), TrialKey(*{list(PP_KEY.as_tuple())!r}))
+        from graspbench.planning.pipeline import PlannerConfig
+        settings = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
+        rows = run_trial(settings, TrialKey(*{list(PP_KEY.as_tuple())!r}))
         print(json.dumps(rows))
         """
     )
@@ -131,7 +137,7 @@ def test_rows_have_one_entry_per_selection_and_the_record_columns(pp_rows: list[
             assert r["failure_reason"] and math.isnan(r["hand_disp_m"])
         assert r["rank_time_s"] > 0 and r["plan_time_s"] > 0 and r["n_checks"] > 0
         assert isinstance(json.loads(r["segment_times_s"]), dict)
-    sub = run_trial(StudySettings(selections=("avg", "start")), PP_KEY)
+    sub = run_trial(dataclasses.replace(SETTINGS, selections=("avg", "start")), PP_KEY)
     assert [r["selection"] for r in sub] == ["avg", "start"]
     assert _strip(sub) == _strip([pp_rows[2], pp_rows[0]])
 

@@ -34,7 +34,10 @@ class PlannerConfig:
 
     Attributes:
         name: OMPL geometric planner name (RRTConnect, RRT (the paper's), RRTstar, PRM, ...).
-        time_limit_s: Planning budget of each OMPL segment [s].
+        time_limit_s: Wall-time cap of each OMPL segment [s] (a safety net above max_checks).
+        max_checks: Budget of validity checks of each OMPL segment: the planning budget, a count
+            rather than a clock so that a timeout does not depend on the machine's speed
+            (ignored by PRM and PRMstar, whose budget is time_limit_s alone).
         simplify: Shortcut the OMPL paths.
         simplify_checks: Budget of validity checks of OMPL's path simplification: its limit, so
             that the simplified path depends on the seed alone, not on the machine's speed.
@@ -51,9 +54,10 @@ class PlannerConfig:
     """
 
     name: str = "RRTConnect"
-    time_limit_s: float = 1.0
+    time_limit_s: float = 5.0
     simplify: bool = True
-    simplify_checks: int = 1500
+    max_checks: int = 40000
+    simplify_checks: int = 2000
     simplify_time_s: float = 2.0
     resolution: float = 0.005
     validate_step_rad: float = 0.02
@@ -78,6 +82,8 @@ class PlannerConfig:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ConfigError(f"planner.{name} must be non-negative, got {v}")
+        if self.max_checks <= 0:
+            raise ConfigError(f"planner.max_checks must be positive, got {self.max_checks}")
         if self.simplify_checks < 0:
             raise ConfigError(f"planner.simplify_checks must be non-negative, got {self.simplify_checks}")
         if self.max_goal_configs <= 0:
@@ -203,8 +209,12 @@ class TaskPlanner:
                 seed=seed,
                 resolution=resolution,
                 simplify=self.cfg.simplify,
+                simplify_time_s=self.cfg.simplify_time_s,
+                simplify_checks=self.cfg.simplify_checks,
                 validate_step_rad=self.cfg.validate_step_rad,
                 free_mask=self.checker.free_mask,
+                # PRM and PRMstar search in a second thread and take no check budget.
+                max_checks=None if self._planner_name in ("PRM", "PRMstar") else self.cfg.max_checks,
             )
             if res.success or res.reason != "invalid_path":
                 break
@@ -373,7 +383,9 @@ class TaskPlanner:
         w = self.world
         T_place = T_g @ T_oh
         chosen = None
+        stage = "no_ik_goal"  # the furthest stage reached names the failure
         for q_p in self._goal_configs(T_place, q_lift):
+            stage = max(stage, "no_ik_preplace", key=_STAGES.index)
             lower = q_pp = None
             for up in ups:
                 for q_pp in self._near_pose_config(up @ T_place, q_p):
@@ -384,6 +396,7 @@ class TaskPlanner:
                     break
             if lower is None or q_pp is None:
                 continue
+            stage = max(stage, "no_ik_retreat", key=_STAGES.index)
             # Release and check the retreat with the object standing at the goal.
             w.detach()
             w.set_object_pose(T_g)
@@ -400,7 +413,7 @@ class TaskPlanner:
                 chosen = (q_p, q_pp, lower, retreat)
                 break
         if chosen is None:
-            raise _Fail("no_ik_goal")
+            raise _Fail(stage)
         q_p, q_pp, lower, retreat = chosen
         lap("choose_goal")
         transport, planned = self._link("transport", q_lift, q_pp, seed + 1)
@@ -457,6 +470,10 @@ class TaskPlanner:
         if self.cfg.return_home:
             home, planned = self._link("return", q_p, self.q_home, seed + 2)
             add("return", home, True, planned)
+
+
+_STAGES = ("no_ik_goal", "no_ik_preplace", "no_ik_retreat")
+"""Goal-side failure reasons of pick-and-place, in the order the stages are tried."""
 
 
 def _fallbacks(d: float) -> list[float]:
