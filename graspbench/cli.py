@@ -50,9 +50,8 @@ def _machine() -> dict[str, Any]:
 
 def run_from_config(cfg: Any) -> int:
     """Run the study a composed config describes; returns a process exit code."""
-    from omegaconf import OmegaConf
 
-    from graspbench.config import study_from_config
+    from graspbench.config import _container, study_from_config
     from graspbench.experiment.runner import run_study
     from graspbench.experiment.store import RecordStore
     from graspbench.experiment.trial import run_trial
@@ -63,8 +62,7 @@ def run_from_config(cfg: Any) -> int:
         run_dir, report_dir = Path(study.run_dir), Path(study.report_dir)
         _check_writable(run_dir, "run folder")
         _check_writable(report_dir, "report folder")
-        c = OmegaConf.to_container(cfg, resolve=True) if not isinstance(cfg, dict) else dict(cfg)
-        assert isinstance(c, dict)
+        c = _container(cfg)
         identity = {k: v for k, v in c.items() if k not in ("hydra", "output", "executor", "trials", "name")}
         store = RecordStore(run_dir, settings=identity)
         t0 = time.perf_counter()
@@ -155,9 +153,8 @@ def precheck(overrides: list[str]) -> None:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from graspbench.paths import configs_dir
-
     from graspbench.config import study_from_config
+    from graspbench.paths import configs_dir
 
     GlobalHydra.instance().clear()
     try:

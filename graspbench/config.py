@@ -9,6 +9,7 @@ name and range before any trial runs. Library code never sees a DictConfig.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import typing
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,12 +29,14 @@ def _schema(cls: type, name: str) -> type:
     specs: list[tuple[str, Any, Any]] = []
     for f in dataclasses.fields(cls):
         hint = hints[f.name]
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        factory: Any = f.default_factory
+        default = f.default if f.default is not dataclasses.MISSING else factory()
         origin = typing.get_origin(hint)
         if origin is tuple:
             args = [a for a in typing.get_args(hint) if a is not Ellipsis]
             elem = args[0] if args else Any
-            specs.append((f.name, list[elem], field(default_factory=lambda v=default: list(v))))  # type: ignore[valid-type]
+            make: Any = functools.partial(list, default)
+            specs.append((f.name, list[elem], field(default_factory=make)))  # type: ignore[valid-type]
         elif dataclasses.is_dataclass(default):
             continue  # nested settings are not part of these flat groups
         else:
@@ -154,6 +157,23 @@ def _tuple(v: Any) -> tuple[Any, ...]:
     return tuple(v) if v is not None else ()
 
 
+_T = typing.TypeVar("_T")
+
+
+def _build(cls: type[_T], values: dict[str, Any]) -> _T:
+    """A settings dataclass from a config section (lists become tuples)."""
+    kwargs: dict[str, Any] = {k: (tuple(v) if isinstance(v, list) else v) for k, v in values.items()}
+    return cls(**kwargs)
+
+
+def _container(cfg: DictConfig | dict[str, Any]) -> dict[str, Any]:
+    """A plain, resolved dict of a config."""
+    out = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+    if not isinstance(out, dict):
+        raise ConfigError("the configuration must be a mapping")
+    return {str(k): v for k, v in out.items()}
+
+
 def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
     """Turn a composed config into a :class:`Study`, validating every value.
 
@@ -168,9 +188,7 @@ def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
     from graspbench.tasks.pour import PourConfig
     from graspbench.world.scene import SceneConfig
 
-    c: dict[str, Any] = (
-        OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
-    )  # type: ignore[assignment]
+    c: dict[str, Any] = _container(cfg)
     c.pop("hydra", None)
     if c["robot"]["name"] not in ARMS:
         raise UnknownNameError("robot", c["robot"]["name"], ARMS)
@@ -178,22 +196,13 @@ def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
         raise ConfigError(f"trials must be a positive integer, got {c['trials']}")
     if int(c["seed"]) < 0:
         raise ConfigError(f"seed must be non-negative, got {c['seed']}")
-    sc = c["scene"]
-    scene = SceneConfig(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in sc.items()})
-    pp = PickPlaceConfig(
-        **{k: (tuple(v) if isinstance(v, list) else v) for k, v in c["task"]["pick_place"].items()}
-    )
-    po = PourConfig(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in c["task"]["pour"].items()})
-    pl = dict(c["planner"])
-    planner = PlannerConfig(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in pl.items()})
-    gr = {k: (tuple(v) if isinstance(v, list) else v) for k, v in c["metric"]["grasps"].items()}
     settings = StudySettings(
         robot=c["robot"]["name"],
-        scene=scene,
-        pick_place=pp,
-        pour=po,
-        grasps=GraspConfig(**gr),
-        planner=planner,
+        scene=_build(SceneConfig, c["scene"]),
+        pick_place=_build(PickPlaceConfig, c["task"]["pick_place"]),
+        pour=_build(PourConfig, c["task"]["pour"]),
+        grasps=_build(GraspConfig, c["metric"]["grasps"]),
+        planner=_build(PlannerConfig, c["planner"]),
         metric=MetricConfig(
             psi_step_deg=float(c["metric"]["psi_step_deg"]),
             exist_psi_step_deg=float(c["metric"]["exist_psi_step_deg"]),

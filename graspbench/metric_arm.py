@@ -118,7 +118,7 @@ def first_feasible_pose(
     ik = arm.ik_batch((opts[:, None] @ T_oh[None]).reshape(-1, 4, 4), psi_e)
     ok = ik.ok.reshape(K, G, -1)
     q_all = ik.q.reshape(K, G, ok.shape[-1], -1)
-    reach = ok.any(axis=-1)
+    reach: np.ndarray = np.asarray(ok.any(axis=-1))
     todo = np.ones(G, dtype=bool)
     for k in range(K):
         cand = np.nonzero(todo & reach[k])[0]

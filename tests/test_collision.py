@@ -55,8 +55,8 @@ def geom_frame(world: World, q: np.ndarray, geom: str) -> tuple[np.ndarray, np.n
 def frame_with_x(x: np.ndarray, roll: float) -> np.ndarray:
     """A rotation whose x axis is ``x``, rolled by ``roll`` [rad] about it."""
     x = x / np.linalg.norm(x)
-    helper = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    y = np.cross(helper, x)
+    ref = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    y = np.cross(ref, x)
     y /= np.linalg.norm(y)
     R = np.stack([x, y, np.cross(x, y)], axis=-1)
     return R @ spatial.rot_x(roll)

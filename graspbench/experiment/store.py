@@ -122,6 +122,7 @@ def _atomic_write_bytes(path: Path, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600 files
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -414,6 +415,7 @@ class RecordStore:
             df.to_parquet(tmp, engine="pyarrow", index=False)
             with open(tmp, "rb") as f:
                 os.fsync(f.fileno())
+            os.chmod(tmp, 0o644)
             os.replace(tmp, parquet_path)
         except BaseException:
             with contextlib.suppress(OSError):

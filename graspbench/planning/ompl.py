@@ -349,7 +349,8 @@ def _solve(
     # would depend on the machine's load). simplify_time_s remains a safety cap.
     n_limit = checker.n + int(simplify_checks)
     t_end = time.perf_counter() + simplify_time_s
-    ss.simplifySolution(ob.PlannerTerminationCondition(lambda: checker.n >= n_limit or time.perf_counter() > t_end))
+    spent = ob.PlannerTerminationCondition(lambda: checker.n >= n_limit or time.perf_counter() > t_end)
+    ss.simplifySolution(spent)
     return [vertices(), raw], ""
 
 

@@ -446,7 +446,7 @@ class TaskPlanner:
         T_tilt = (
             spatial.translation(opening) @ spatial.make_T(R, [0.0, 0.0, 0.0]) @ spatial.translation(-opening)
         )
-        chosen = None
+        chosen: tuple[np.ndarray, np.ndarray | None] | None = None
         for q_p in self._goal_configs(T_pour, q_lift):
             if a <= 0:
                 chosen = (q_p, None)

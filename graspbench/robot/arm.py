@@ -101,7 +101,7 @@ class Arm:
         self.shoulder_point = self.T_world_base[:3, 3] + self.T_world_base[:3, 2] * self.geometry.d_bs
 
     def fk(self, q: npt.ArrayLike, site: str = "grasp_site") -> np.ndarray:
-        """World pose (4, 4) of ``grasp_site`` (or another site) at joint vector ``q`` (7,) [rad] (MuJoCo FK)."""
+        """World pose (4, 4) of a site (default ``grasp_site``) at joint vector ``q`` (7,) [rad] by MuJoCo."""
         q = np.asarray(q, dtype=float)
         if q.shape != (N_ARM,) or not np.all(np.isfinite(q)):
             raise ValueError(f"q must be 7 finite joint values [rad], got shape {q.shape}")
