@@ -189,11 +189,12 @@ def generate_grasps(
     return grasps
 
 
-def hand_object_free(world: object, grasps: list[Grasp]) -> np.ndarray:
+def hand_object_free(world: object, grasps: list[Grasp], q_arm: np.ndarray | None = None) -> np.ndarray:
     """Mask of grasps whose preshaped hand does not touch the object.
 
-    The object is placed at the grasp relative to the hand at the arm's zero configuration and
-    only contacts between hand geoms (bodies under the ``grasp_site`` body) and object geoms count.
+    The object is placed at the grasp relative to the hand, with the arm at ``q_arm`` (a fixed
+    posture away from the torso by default; the answer does not depend on it), and only contacts
+    between hand geoms (bodies under the ``grasp_site`` body) and object geoms count.
     """
     from graspbench.world.scene import N_ARM, World
 
@@ -207,6 +208,8 @@ def hand_object_free(world: object, grasps: list[Grasp]) -> np.ndarray:
     obj_body = m.body("object").id
     q0 = np.zeros(N_ARM)
     q0[1] = 0.6  # an arbitrary pose away from the torso
+    if q_arm is not None:
+        q0 = np.asarray(q_arm, dtype=float).reshape(N_ARM)
     keep = np.zeros(len(grasps), dtype=bool)
     saved = world.data.mocap_pos[world.object_mocap].copy(), world.data.mocap_quat[world.object_mocap].copy()
     for i, g in enumerate(grasps):

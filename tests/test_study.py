@@ -21,7 +21,9 @@ KEYS = [
 
 def _run(tmp: Path, executor: str, workers: int) -> pd.DataFrame:
     store = RecordStore(tmp / executor, settings={"study": "test_study"})
-    summary = run_study(KEYS, run_trial, StudySettings(), store, executor=executor, workers=workers, progress=False)
+    summary = run_study(
+        KEYS, run_trial, StudySettings(), store, executor=executor, workers=workers, progress=False
+    )
     assert summary.n_run == len(KEYS) and summary.n_errors == 0
     return store.frame().drop(columns=TIMING)
 

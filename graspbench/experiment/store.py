@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from graspbench.errors import ConfigError
+from graspbench.fileio import atomic_write, atomic_write_bytes
 
 try:  # POSIX advisory locks keep two writers out of one folder; elsewhere the lock is skipped.
     import fcntl
@@ -116,18 +117,7 @@ def _key_tuple(key: Mapping[str, Any]) -> tuple:
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600 files
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    atomic_write_bytes(path, data)
 
 
 def _fsync_dir(path: Path) -> None:
@@ -409,17 +399,5 @@ class RecordStore:
         df = self.frame()
         csv_path, parquet_path = out / "records.csv", out / "records.parquet"
         _atomic_write_bytes(csv_path, df.to_csv(index=False).encode())
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=".records.parquet.", suffix=".tmp")
-        os.close(fd)
-        try:
-            df.to_parquet(tmp, engine="pyarrow", index=False)
-            with open(tmp, "rb") as f:
-                os.fsync(f.fileno())
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, parquet_path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
-        _fsync_dir(out)
+        atomic_write(parquet_path, lambda tmp: df.to_parquet(tmp, engine="pyarrow", index=False))
         return csv_path, parquet_path

@@ -13,8 +13,6 @@ complete path); ``plan_time_s_mean_all`` in the summary averages plan time over 
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +21,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from graspbench import fileio
 from graspbench.errors import AssetError, ConfigError
 from graspbench.report.stats import mcnemar_exact, wilson_interval
 
@@ -795,19 +794,8 @@ def paired_tests_report(records: pd.DataFrame) -> pd.DataFrame:
 
 
 def atomic_write_text(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600 files; results are for everyone to read
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Write ``text`` to ``path`` atomically (see :mod:`graspbench.fileio`)."""
+    return fileio.atomic_write_text(path, text)
 
 
 def _trial_counts(df: pd.DataFrame) -> str:

@@ -19,6 +19,23 @@ from graspbench import spatial
 from graspbench.errors import ConfigError, UnknownNameError
 
 VARIANTS = ("on_table", "on_box", "in_box")
+
+
+def validate_sampling(
+    section: str, region_x: tuple[float, float], region_y: tuple[float, float], max_resample: int
+) -> None:
+    """Check a task's sampling region (min, max) pairs [m] and its resample count.
+
+    Raises:
+        ConfigError: naming ``section`` (e.g. ``task.pour``) and the bad key.
+    """
+    for name, (lo, hi) in (("region_x", region_x), ("region_y", region_y)):
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise ConfigError(f"{section}.{name} must be (min, max) with min < max, got {(lo, hi)}")
+    if max_resample <= 0:
+        raise ConfigError(f"{section}.max_resample must be positive, got {max_resample}")
+
+
 FIXTURE_OF_VARIANT = {"on_table": "none", "on_box": "box", "in_box": "open_box"}
 
 
@@ -83,18 +100,11 @@ class PickPlaceConfig:
         if self.variant not in VARIANTS:
             raise UnknownNameError("pick-and-place variant", self.variant, VARIANTS)
         yaw_offsets(0.0, self.goal_yaw_steps)
-        for name in ("region_x", "region_y"):
-            lo, hi = getattr(self, name)
-            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise ConfigError(
-                    f"task.pick_place.{name} must be (min, max) with min < max, got {getattr(self, name)}"
-                )
+        validate_sampling("task.pick_place", self.region_x, self.region_y, self.max_resample)
         if not (self.min_separation >= 0 and self.edge_margin >= 0):
             raise ConfigError(
                 "task.pick_place.min_separation and task.pick_place.edge_margin must be non-negative"
             )
-        if self.max_resample <= 0:
-            raise ConfigError(f"task.pick_place.max_resample must be positive, got {self.max_resample}")
 
     @property
     def fixture(self) -> str:

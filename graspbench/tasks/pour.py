@@ -128,6 +128,7 @@ class PourConfig:
 
     def __post_init__(self) -> None:
         from graspbench.errors import UnknownNameError
+        from graspbench.tasks.pick_place import validate_sampling
 
         if self.receiver not in RECEIVERS:
             raise UnknownNameError("receiver", self.receiver, RECEIVERS)
@@ -136,14 +137,10 @@ class PourConfig:
         t = np.asarray(self.tilts_deg, dtype=float)
         if t.size == 0 or np.any(t < 0) or np.any(t > 30):
             raise ConfigError(f"task.pour.tilts_deg must be within [0, 30], got {list(self.tilts_deg)}")
-        for name in ("region_x", "region_y"):
-            lo, hi = getattr(self, name)
-            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise ConfigError(
-                    f"task.pour.{name} must be (min, max) with min < max, got {getattr(self, name)}"
-                )
-        if self.max_resample <= 0:
-            raise ConfigError(f"task.pour.max_resample must be positive, got {self.max_resample}")
+        validate_sampling("task.pour", self.region_x, self.region_y, self.max_resample)
+        for name in ("min_separation", "edge_margin", "delta"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ConfigError(f"task.pour.{name} must be non-negative, got {getattr(self, name)}")
 
     @property
     def tilts(self) -> np.ndarray:
