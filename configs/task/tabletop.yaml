@@ -13,5 +13,6 @@ pour:
   edge_margin: 0.10
   n_guesses: 16            # N of the paper's Algorithm 3
   tilts_deg: [0.0, 15.0, 30.0]
+  rolls_deg: [0.0, 90.0, 180.0, 270.0]   # the poured object's roll about its own axis is free
   delta: 0.03
   max_resample: 50

@@ -274,7 +274,15 @@ def sample_instance(settings: StudySettings, key: TrialKey, arm: Arm, b: _Bench)
                 continue
             T_rec = _upright(xy_r, rng.uniform(-np.pi, np.pi), z_table)
             options, _, _ = pour_poses(
-                T_rec[:3, 3], rec.radius, rec.height, obj.radius, obj.height, po.n_guesses, po.tilts, po.delta
+                T_rec[:3, 3],
+                rec.radius,
+                rec.height,
+                obj.radius,
+                obj.height,
+                po.n_guesses,
+                po.tilts,
+                po.delta,
+                po.rolls,
             )
             # Try the guesses on the robot's side of the receiver first (closest to the shoulder).
             d = np.linalg.norm(options[:, :3, 3] - w.shoulder_point, axis=1)

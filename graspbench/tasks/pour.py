@@ -45,6 +45,7 @@ def pour_poses(
     n: int,
     tilts: npt.ArrayLike = DEFAULT_TILTS,
     delta: float = 0.03,
+    rolls: npt.ArrayLike = (0.0,),
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Algorithm 3's goal guesses as poses of the poured object.
 
@@ -55,10 +56,14 @@ def pour_poses(
         n: Number N of angles θ_i = 2π·i/N around the receiver.
         tilts: Downward tilts of P's main axis below the horizontal, each in [0, π/6] [rad].
         delta: Height δ of the lowest point of P's opening over the receiver's rim [m].
+        rolls: Rotations of P about its own main axis [rad]: for a symmetric poured object the
+            pouring state is the same at any roll (the paper's "manifold" of goal poses), while
+            the hand's pose for a given grasp is not.
 
     Returns:
-        ``(T_world_poured, theta, tilt)``: (N·T, 4, 4) poses of P's frame (bottom centre, z along
-        the main axis), and the angle and tilt of each, ordered by θ then tilt.
+        ``(T_world_poured, theta, tilt)``: (N·T·K, 4, 4) poses of P's frame (bottom centre, z along
+        the main axis) for N angles, T tilts and K rolls, and the angle and tilt of each, ordered
+        by θ, then tilt, then roll.
     """
     if int(n) != n or n <= 0:
         raise ConfigError(f"number of pouring goal guesses N must be a positive integer, got {n}")
@@ -98,7 +103,13 @@ def pour_poses(
     y_axis = np.cross(z_axis, x_axis)
     R = np.stack([x_axis, y_axis, z_axis], axis=-1)
     origin = opening - poured_height * z_axis
-    return spatial.make_T(R, origin), th, ti
+    roll = np.atleast_1d(np.asarray(rolls, dtype=float))
+    if roll.size == 0 or not np.all(np.isfinite(roll)):
+        raise ConfigError(f"pouring rolls must be finite angles, got {roll}")
+    Rz = np.stack([spatial.rot_z(a) for a in roll])  # (K, 3, 3) about P's own z
+    R_all = (R[:, None] @ Rz[None]).reshape(-1, 3, 3)
+    origin_all = np.repeat(origin, roll.size, axis=0)
+    return spatial.make_T(R_all, origin_all), np.repeat(th, roll.size), np.repeat(ti, roll.size)
 
 
 @dataclass(frozen=True)
@@ -112,6 +123,7 @@ class PourConfig:
         edge_margin: Minimum distance of an object's centre from the table's edges.
         n_guesses: N of Algorithm 3.
         tilts_deg: Tilts of the poured object's main axis below the horizontal [deg].
+        rolls_deg: Rotations of the poured object about its main axis tried at each pose [deg].
         delta: Height of the opening over the receiver's rim [m].
         max_resample: Draws allowed to find an instance whose start has a feasible grasp.
     """
@@ -123,6 +135,7 @@ class PourConfig:
     edge_margin: float = 0.10
     n_guesses: int = 16
     tilts_deg: tuple[float, ...] = (0.0, 15.0, 30.0)
+    rolls_deg: tuple[float, ...] = (0.0, 90.0, 180.0, 270.0)
     delta: float = 0.03
     max_resample: int = 50
 
@@ -137,10 +150,20 @@ class PourConfig:
         t = np.asarray(self.tilts_deg, dtype=float)
         if t.size == 0 or np.any(t < 0) or np.any(t > 30):
             raise ConfigError(f"task.pour.tilts_deg must be within [0, 30], got {list(self.tilts_deg)}")
+        r = np.asarray(self.rolls_deg, dtype=float)
+        if r.size == 0 or not np.all(np.isfinite(r)):
+            raise ConfigError(
+                f"task.pour.rolls_deg must be one or more finite angles, got {list(self.rolls_deg)}"
+            )
         validate_sampling("task.pour", self.region_x, self.region_y, self.max_resample)
         for name in ("min_separation", "edge_margin", "delta"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
                 raise ConfigError(f"task.pour.{name} must be non-negative, got {getattr(self, name)}")
+
+    @property
+    def rolls(self) -> np.ndarray:
+        """Rolls in [rad]."""
+        return np.deg2rad(np.asarray(self.rolls_deg, dtype=float))
 
     @property
     def tilts(self) -> np.ndarray:
