@@ -90,7 +90,7 @@ def test_paper_pour_with_overrides():
     assert len(study.keys) == 9 * 50
     assert {k.trial for k in study.keys} == set(range(50))
     assert study.settings.planner.name == "RRT"
-    assert study.settings.planner.time_limit_s == 10.0
+    assert study.settings.planner.time_limit_s == 60.0
     assert study.settings.planner.max_checks == 80000
     assert study.name == "paper_pour"
     assert study.run_dir == "runs/paper_pour"  # interpolated from the experiment's name

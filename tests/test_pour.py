@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from graspbench.errors import ConfigError, UnknownNameError
+from graspbench.spatial import rot_z
 from graspbench.tasks.pour import POURED, RECEIVERS, PourConfig, pour_poses, pour_radius
 from graspbench.world.objects import load_object
 
@@ -149,3 +150,24 @@ def test_config_unknown_receiver_names_the_valid_ones() -> None:
 def test_config_rejects_bad_values(kw: dict) -> None:
     with pytest.raises(ConfigError):
         PourConfig(**kw)
+
+
+def test_rolls_turn_the_object_about_its_own_axis_only() -> None:
+    """Each roll keeps the main axis, the frame origin and the opening; the frame turns about z."""
+    rolls = np.deg2rad([0.0, 90.0, 180.0, 270.0])
+    base, th0, ti0 = pour_poses([0.5, -0.2, 0.72], 0.045, 0.08, 0.0375, 0.25, 8)
+    T, th, ti = pour_poses([0.5, -0.2, 0.72], 0.045, 0.08, 0.0375, 0.25, 8, rolls=rolls)
+    assert T.shape == (base.shape[0] * 4, 4, 4)
+    np.testing.assert_array_equal(th, np.repeat(th0, 4))
+    np.testing.assert_array_equal(ti, np.repeat(ti0, 4))
+    for i, T0 in enumerate(base):
+        for k, a in enumerate(rolls):
+            Tk = T[4 * i + k]
+            np.testing.assert_allclose(Tk[:3, 3], T0[:3, 3], atol=1e-12)
+            np.testing.assert_allclose(Tk[:3, 2], T0[:3, 2], atol=1e-12)
+            np.testing.assert_allclose(T0[:3, :3].T @ Tk[:3, :3], rot_z(a), atol=1e-12)
+
+
+def test_bad_rolls_are_refused() -> None:
+    with pytest.raises(ConfigError, match="rolls_deg"):
+        PourConfig(rolls_deg=())

@@ -1,10 +1,10 @@
 # OMPL RRTConnect in joint space (the default: fast and bidirectional).
 name: RRTConnect
-time_limit_s: 5.0          # wall-time safety cap of a segment [s]
+time_limit_s: 30.0         # wall-time safety cap of a segment [s]; max_checks is the budget
 max_checks: 40000           # planning budget of a segment: validity checks (a count: reproducible)
 simplify: true
 simplify_checks: 2000        # validity checks spent shortcutting the OMPL path (a count, not a clock: reproducible)
-simplify_time_s: 2.0         # safety cap of the shortcutting [s]
+simplify_time_s: 10.0        # safety cap of the shortcutting [s]
 resolution: 0.005          # OMPL motion-check resolution (fraction of the joint-space extent, ~0.07 rad)
 validate_step_rad: 0.02
 pregrasp_distance: 0.10

@@ -54,11 +54,11 @@ class PlannerConfig:
     """
 
     name: str = "RRTConnect"
-    time_limit_s: float = 5.0
+    time_limit_s: float = 30.0
     simplify: bool = True
     max_checks: int = 40000
     simplify_checks: int = 2000
-    simplify_time_s: float = 2.0
+    simplify_time_s: float = 10.0
     resolution: float = 0.005
     validate_step_rad: float = 0.02
     pregrasp_distance: float = 0.10
