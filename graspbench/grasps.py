@@ -203,40 +203,28 @@ def hand_object_free(world: object, grasps: list[Grasp], q_arm: np.ndarray | Non
     d = mujoco.MjData(m)
     d.mocap_pos[:] = world.data.mocap_pos
     d.mocap_quat[:] = world.data.mocap_quat
-    hand_root = m.site_bodyid[world.grasp_site_id]
-    hand_bodies = {b for b in range(m.nbody) if _is_descendant(m, b, hand_root)}
+    hand_bodies = world.hand_body_ids
     obj_body = m.body("object").id
     q0 = np.zeros(N_ARM)
     q0[1] = 0.6  # an arbitrary pose away from the torso
     if q_arm is not None:
         q0 = np.asarray(q_arm, dtype=float).reshape(N_ARM)
+    # The grasp site sits on the palm, so its pose does not depend on the fingers: once for all.
+    d.qpos[:N_ARM] = q0
+    mujoco.mj_kinematics(m, d)
+    sid = world.grasp_site_id
+    T_world_hand = spatial.make_T(d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid])
     keep = np.zeros(len(grasps), dtype=bool)
-    saved = world.data.mocap_pos[world.object_mocap].copy(), world.data.mocap_quat[world.object_mocap].copy()
     for i, g in enumerate(grasps):
-        d.qpos[:N_ARM] = q0
         d.qpos[world.hand_qpos_adr] = g.preshape
-        mujoco.mj_kinematics(m, d)
-        sid = world.grasp_site_id
-        T_world_hand = spatial.make_T(d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid])
         T_world_object = T_world_hand @ spatial.inv_T(g.T_object_hand)
         d.mocap_pos[world.object_mocap] = T_world_object[:3, 3]
         d.mocap_quat[world.object_mocap] = spatial.R_to_quat(T_world_object[:3, :3])
         mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
-        hit = False
-        for c in d.contact[: d.ncon]:
-            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-            if (b1 == obj_body and b2 in hand_bodies) or (b2 == obj_body and b1 in hand_bodies):
-                hit = True
-                break
-        keep[i] = not hit
-    world.data.mocap_pos[world.object_mocap], world.data.mocap_quat[world.object_mocap] = saved
+        keep[i] = not any(
+            (m.geom_bodyid[c.geom1] == obj_body and m.geom_bodyid[c.geom2] in hand_bodies)
+            or (m.geom_bodyid[c.geom2] == obj_body and m.geom_bodyid[c.geom1] in hand_bodies)
+            for c in d.contact[: d.ncon]
+        )
     return keep
-
-
-def _is_descendant(m: mujoco.MjModel, body: int, root: int) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = int(m.body_parentid[body])
-    return root == 0

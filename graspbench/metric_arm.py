@@ -108,7 +108,14 @@ def first_feasible_pose(
     opts = spatial.validate_T(T_world_object_options, "goal pose options").reshape(-1, 4, 4)
     T_oh = np.asarray(T_object_hand, dtype=float).reshape(-1, 4, 4)
     pre = np.asarray(preshapes, dtype=float).reshape(T_oh.shape[0], -1)
-    psi_e = np.asarray(psi if psi_exist is None else psi_exist, dtype=float)
+    psi_f = np.asarray(psi, dtype=float)
+    psi_e = psi_f if psi_exist is None else np.asarray(psi_exist, dtype=float)
+    # When the existence grid is a subset of the metric's, its checks count towards m_a and only
+    # the remaining arm angles are checked at the pose found (no candidate is checked twice).
+    match = np.isclose(psi_f[:, None], psi_e[None, :], rtol=0.0, atol=1e-9)
+    reuse = bool(match.any(axis=0).all())
+    if reuse:
+        psi_e, psi_rest = psi_f[match.any(axis=1)], psi_f[~match.any(axis=1)]
     K, G = opts.shape[0], T_oh.shape[0]
     index = np.full(G, -1, dtype=int)
     m_a = np.zeros(G, dtype=int)
@@ -129,11 +136,18 @@ def first_feasible_pose(
         checker.world.set_object_pose(opts[k])
         gi_local, ci = np.nonzero(ok[k, cand])
         free = checker.free_mask(q_all[k, cand[gi_local], ci], pre[cand[gi_local]])
-        hit = cand[np.unique(gi_local[free])]
-        if hit.size == 0:
+        n_free = np.bincount(gi_local[free], minlength=cand.size)
+        hit_local = np.nonzero(n_free)[0]
+        if hit_local.size == 0:
             continue
-        res = arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi)
+        hit = cand[hit_local]
+        if reuse:
+            rest = (
+                arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi_rest).m_a if psi_rest.size else 0
+            )
+            m_a[hit] = n_free[hit_local] + rest
+        else:
+            m_a[hit] = arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi_f).m_a
         index[hit] = k
-        m_a[hit] = res.m_a
         todo[hit] = False
     return index, m_a

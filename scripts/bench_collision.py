@@ -18,11 +18,10 @@ from __future__ import annotations
 import functools
 import os
 import platform
-import time
-from collections.abc import Callable
 
 import mujoco
 import numpy as np
+from bench_ik import best_of  # scripts/ is on the path when run as a script
 
 from graspbench import spatial
 from graspbench.grasps import generate_grasps
@@ -35,16 +34,6 @@ from graspbench.world.scene import World, WorldSpec
 OBJECT = "master_chef_can"
 N = 20_000
 N_SINGLE = 5_000
-
-
-def best_of(fn: Callable[[], object], repeats: int = 2) -> float:
-    """Smallest wall time [s] of ``repeats`` calls."""
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def kinematics_only(world: World, Q: np.ndarray) -> None:
@@ -64,9 +53,9 @@ def report(name: str, world: World, Q: np.ndarray, q_hand: np.ndarray | None) ->
             return [single.is_free(q) for q in Qs]
         return [single.is_free(q, h) for q, h in zip(Qs, hand, strict=True)]
 
-    t_single = best_of(loop)
+    t_single = best_of(loop, 2)
     r_single = len(Qs) / t_single
-    r_kin = len(Qs) / best_of(lambda: kinematics_only(world, Qs))
+    r_kin = len(Qs) / best_of(lambda: kinematics_only(world, Qs), 2)
     print(f"\n== {name}: {len(Q)} configurations")
     print(f"{'':26s}{'checks/s':>12s}{'us/check':>10s}{'vs is_free':>12s}")
     print(f"{'is_free loop':26s}{r_single:12.0f}{1e6 / r_single:10.2f}{1.0:11.2f}x")
@@ -74,7 +63,7 @@ def report(name: str, world: World, Q: np.ndarray, q_hand: np.ndarray | None) ->
     for nthread in (1, 0):
         ch = CollisionChecker(world, nthread=nthread)
         ch.free_mask(Q[:64], None if q_hand is None else q_hand[:64])  # allocate the batch
-        rate = len(Q) / best_of(functools.partial(ch.free_mask, Q, q_hand))
+        rate = len(Q) / best_of(functools.partial(ch.free_mask, Q, q_hand), 2)
         label = f"free_mask nthread={nthread or 'all'}"
         print(f"{label:26s}{rate:12.0f}{1e6 / rate:10.2f}{rate / r_single:11.2f}x")
     free = single.free_mask(Qs, hand)

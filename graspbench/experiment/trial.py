@@ -25,7 +25,13 @@ from graspbench.metric_arm import ArmMetric, arm_metric, first_feasible_pose
 from graspbench.planning.pipeline import Outcome, PlannerConfig, TaskPlanner, home_configuration
 from graspbench.robot.arm import Arm, load_arm
 from graspbench.robot.ik_srs import psi_grid
-from graspbench.tasks.pick_place import PickPlaceConfig, goal_pose_options, referential_yaw
+from graspbench.tasks.pick_place import (
+    FIXTURE_OF_VARIANT,
+    VARIANTS,
+    PickPlaceConfig,
+    goal_pose_options,
+    referential_yaw,
+)
 from graspbench.tasks.pour import POURED, RECEIVERS, PourConfig, pour_poses
 from graspbench.world.collision import CollisionChecker
 from graspbench.world.objects import list_objects
@@ -95,8 +101,6 @@ class StudySettings:
 
 def validate_key(key: TrialKey) -> None:
     """Check a key's names before any work (raises UnknownNameError / ConfigError)."""
-    from graspbench.tasks.pick_place import VARIANTS
-
     if key.task not in TASKS:
         raise UnknownNameError("task", key.task, TASKS)
     if key.object not in list_objects():
@@ -315,8 +319,6 @@ def sample_instance(settings: StudySettings, key: TrialKey, arm: Arm, b: _Bench)
 
 
 def _fixture(variant: str) -> str:
-    from graspbench.tasks.pick_place import FIXTURE_OF_VARIANT
-
     return FIXTURE_OF_VARIANT[variant]
 
 

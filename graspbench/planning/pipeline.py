@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from graspbench import spatial
-from graspbench.errors import ConfigError
+from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.planning.ompl import PLANNERS, densify, plan
 from graspbench.robot.arm import Arm
 from graspbench.robot.ik_srs import psi_grid
@@ -69,8 +69,6 @@ class PlannerConfig:
     return_home: bool = True
 
     def __post_init__(self) -> None:
-        from graspbench.errors import UnknownNameError
-
         names = {p.lower(): p for p in PLANNERS}
         if self.name.lower() not in names:
             raise UnknownNameError("planner", self.name, PLANNERS)
@@ -247,6 +245,22 @@ class TaskPlanner:
         """Free IK solutions of pose T, nearest to q_ref first (a few)."""
         return list(self._nearest_free(T, q_ref, 3))
 
+    def _straight_to_pose(
+        self, q: np.ndarray, poses: list[np.ndarray], into: bool = False
+    ) -> np.ndarray | None:
+        """The first free straight joint path between ``q`` and an IK solution of one of ``poses``.
+
+        The poses are tried in order (e.g. a stand-off, then shorter ones) and each pose's free
+        solutions nearest to ``q`` first. The path runs from ``q`` to the solution, or from the
+        solution into ``q`` when ``into`` is set; ``None`` if no pose gives a free one.
+        """
+        for T in poses:
+            for q_other in self._near_pose_config(T, q):
+                path = self._straight_ok(q_other, q) if into else self._straight_ok(q, q_other)
+                if path is not None:
+                    return path
+        return None
+
     # ------------------------------------------------------------------ the task
     def plan_task(
         self,
@@ -307,35 +321,24 @@ class TaskPlanner:
                 self.q_home,
                 self.cfg.max_goal_configs,
             )
-            chosen = None
+            approach = None
             for back in backs:
                 for q_g in Qg:
-                    for q_pre in self._near_pose_config(T_grasp @ back, q_g):
-                        approach = self._straight_ok(q_pre, q_g)
-                        if approach is not None:
-                            chosen = (q_g, q_pre, approach)
-                            break
-                    if chosen:
+                    approach = self._straight_to_pose(q_g, [T_grasp @ back], into=True)
+                    if approach is not None:
                         break
-                if chosen:
+                if approach is not None:
                     break
-            if chosen is None:
+            if approach is None:
                 raise _Fail("no_ik_start")
-            q_g, q_pre, approach = chosen
+            q_pre, q_g = approach[0], approach[-1]
             lap("choose_grasp")
             reach, planned = self._link("reach", self.q_home, q_pre, seed)
             add("reach", reach, False, planned)
             add("approach", approach, False, False)
             # --- close and lift.
             w.attach(T_oh)
-            lift_path = None
-            for up in ups:
-                for q_l in self._near_pose_config(up @ T_grasp, q_g):
-                    lift_path = self._straight_ok(q_g, q_l)
-                    if lift_path is not None:
-                        break
-                if lift_path is not None:
-                    break
+            lift_path = self._straight_to_pose(q_g, [up @ T_grasp for up in ups])
             if lift_path is None:
                 raise _Fail("no_ik_lift")
             q_lift = lift_path[-1]
@@ -382,39 +385,26 @@ class TaskPlanner:
     ) -> None:
         w = self.world
         T_place = T_g @ T_oh
-        chosen = None
+        chosen: tuple[np.ndarray, np.ndarray] | None = None
         stage = "no_ik_goal"  # the furthest stage reached names the failure
         for q_p in self._goal_configs(T_place, q_lift):
             stage = max(stage, "no_ik_preplace", key=_STAGES.index)
-            lower = q_pp = None
-            for up in ups:
-                for q_pp in self._near_pose_config(up @ T_place, q_p):
-                    lower = self._straight_ok(q_pp, q_p)
-                    if lower is not None:
-                        break
-                if lower is not None:
-                    break
-            if lower is None or q_pp is None:
+            lower = self._straight_to_pose(q_p, [up @ T_place for up in ups], into=True)
+            if lower is None:
                 continue
             stage = max(stage, "no_ik_retreat", key=_STAGES.index)
             # Release and check the retreat with the object standing at the goal.
             w.detach()
             w.set_object_pose(T_g)
-            retreat = None
-            for back in backs:
-                for q_r in self._near_pose_config(T_place @ back, q_p):
-                    retreat = self._straight_ok(q_p, q_r)
-                    if retreat is not None:
-                        break
-                if retreat is not None:
-                    break
+            retreat = self._straight_to_pose(q_p, [T_place @ back for back in backs])
             w.attach(T_oh)
             if retreat is not None:
-                chosen = (q_p, q_pp, lower, retreat)
+                chosen = (lower, retreat)
                 break
         if chosen is None:
             raise _Fail(stage)
-        q_p, q_pp, lower, retreat = chosen
+        lower, retreat = chosen
+        q_pp = lower[0]
         lap("choose_goal")
         transport, planned = self._link("transport", q_lift, q_pp, seed + 1)
         add("transport", transport, True, planned)
@@ -451,12 +441,9 @@ class TaskPlanner:
             if a <= 0:
                 chosen = (q_p, None)
                 break
-            for q_t in self._near_pose_config(T_tilt @ T_pour, q_p):
-                tilt = self._straight_ok(q_p, q_t)
-                if tilt is not None:
-                    chosen = (q_p, tilt)
-                    break
-            if chosen:
+            tilt = self._straight_to_pose(q_p, [T_tilt @ T_pour])
+            if tilt is not None:
+                chosen = (q_p, tilt)
                 break
         if chosen is None:
             raise _Fail("no_ik_goal")

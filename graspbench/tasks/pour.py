@@ -23,7 +23,8 @@ import numpy as np
 import numpy.typing as npt
 
 from graspbench import spatial
-from graspbench.errors import ConfigError
+from graspbench.errors import ConfigError, UnknownNameError
+from graspbench.tasks.pick_place import validate_sampling
 
 POURED = ("pringles", "white_cup", "soft_scrub")
 RECEIVERS = ("red_cup", "red_plate", "red_bowl")
@@ -140,9 +141,6 @@ class PourConfig:
     max_resample: int = 50
 
     def __post_init__(self) -> None:
-        from graspbench.errors import UnknownNameError
-        from graspbench.tasks.pick_place import validate_sampling
-
         if self.receiver not in RECEIVERS:
             raise UnknownNameError("receiver", self.receiver, RECEIVERS)
         if int(self.n_guesses) != self.n_guesses or self.n_guesses <= 0:

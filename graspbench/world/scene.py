@@ -251,6 +251,15 @@ def build_spec(world: WorldSpec) -> mujoco.MjSpec:
     return spec
 
 
+def _in_subtree(m: mujoco.MjModel, body: int, root: int) -> bool:
+    """True if ``body`` is ``root`` or one of its descendants in a compiled model."""
+    while body > 0:
+        if body == root:
+            return True
+        body = int(m.body_parentid[body])
+    return root == 0
+
+
 def _subtree_names(body: mujoco.MjsBody) -> set[str]:
     out: set[str] = set()
     for child in body.bodies:
@@ -296,6 +305,9 @@ class World:
         self.attachment_site_id = m.site("attachment_site").id
         self.base_body_id = m.body("base").id
         self.held_body_id = m.body("held").id
+        hand_root = int(m.site_bodyid[self.grasp_site_id])
+        self.hand_body_ids = frozenset(b for b in range(m.nbody) if _in_subtree(m, b, hand_root))
+        """Bodies of the hand: the body carrying ``grasp_site`` and everything under it."""
         self.object_mocap = int(m.body_mocapid[m.body("object").id])
         self.fixture_mocap = int(m.body_mocapid[m.body("fixture").id]) if world.fixture != "none" else -1
         self.receiver_mocap = int(m.body_mocapid[m.body("receiver").id]) if world.receiver else -1
