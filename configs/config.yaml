@@ -16,6 +16,9 @@ defaults:
 name: paper
 trials: 250
 seed: 0
+# Further folders of object YAMLs (relative to the working folder), searched after configs/object/:
+#   graspbench object_dirs=[my_objects] 'studies=[{task: pick_place, variant: on_table, objects: [tea_tin]}]'
+object_dirs: []
 selections: [start, goal, avg, worst, random]
 studies:
   - task: pick_place
@@ -26,6 +29,8 @@ studies:
     variant: pour
     objects: [pringles, white_cup, soft_scrub]
     receivers: [red_cup, red_plate, red_bowl]
+# Folders, relative to the working folder. A --multirun job left at these defaults uses its own
+# folder instead: records in runs/multirun/<name>/<its overrides>/, the report in report/ there.
 output:
   run_dir: runs/${name}
   report_dir: results/${name}
@@ -36,7 +41,11 @@ hydra:
     dir: ${output.run_dir}
   sweep:
     dir: runs/multirun/${name}
-    subdir: ${hydra.job.num}
+    subdir: ${hydra.job.override_dirname}   # one folder per job, named by its overrides: reruns resume
   output_subdir: hydra
   job:
+    name: graspbench          # names Hydra's log file (graspbench.log) and its --help
     chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [experiment, output.run_dir, output.report_dir, output.progress]

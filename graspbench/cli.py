@@ -1,38 +1,80 @@
 """Command-line entry points (thin: configs in, typed settings to plain functions).
 
 - ``graspbench [overrides]``: run the configured studies (both paper studies by default), append
-  records to the run folder (resuming a previous run of the same study), then write the tables,
-  plots and report. Hydra overrides and ``--multirun`` work as usual.
-- ``graspbench-report RUN_DIR [--out DIR]``: rebuild tables and report from existing records.
-- ``graspbench-render [--out PNG]``: write a picture of the default scene.
+  records to the run folder (resuming a previous run of the same study, retrying its errors), then
+  write the tables, plots and report. Hydra overrides and ``--multirun`` work as usual; every job is
+  checked first (:func:`precheck`), so bad input stops in one line before anything is created.
+- ``graspbench-report RUN_DIR [--out DIR]``: rebuild tables and report from existing records
+  (``records.jsonl`` or ``records.parquet``; RUN_DIR is only read).
+- ``graspbench-render [--out PNG] [--object NAME]``: write a picture of the default scene
+  (``scene.png`` in the working folder by default).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
+import difflib
+import itertools
 import os
 import platform
+import re
 import sys
 import time
+import types
+import typing
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
-from graspbench.errors import GraspbenchError
+from graspbench.errors import ConfigError, GraspbenchError
+
+_PROG = "graspbench"
+
+_UNCHECKED_FLAGS = ("help", "hydra_help", "cfg", "info", "shell_completion", "experimental_rerun")
+"""Hydra flags that run no study composed from the command (they show help, config or information,
+or rerun a pickled job): such commands go to Hydra unchecked."""
+
+_NOT_IDENTITY = ("hydra", "output", "executor", "trials", "name")
+"""Top-level keys that say how, where and how long to run, not which study a run folder holds."""
 
 
-def _fail(msg: str, code: int = 2) -> None:
-    print(f"graspbench: error: {msg}", file=sys.stderr)
+def _say_error(msg: str, prog: str = _PROG) -> None:
+    """Print ``<prog>: error: <msg>`` as one line on stderr."""
+    print(f"{prog}: error: {' '.join(str(msg).split())}", file=sys.stderr)
+
+
+def _fail(msg: str, code: int = 2, prog: str = _PROG) -> NoReturn:
+    """Print ``<prog>: error: <msg>`` as one line on stderr and exit with ``code``."""
+    _say_error(msg, prog)
     sys.exit(code)
 
 
 def _check_writable(path: Path, what: str) -> None:
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".write_probe"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise GraspbenchError(f"{what} {path} is not writable: {exc.strerror or exc}") from exc
+    """Check that ``path`` is a writable folder or could be created as one, creating nothing.
+
+    From ``path`` up, the first entry that exists must be a folder this process may add entries to.
+
+    Args:
+        path: The folder to check.
+        what: What the folder is for, in the message ("run folder", "report folder").
+
+    Raises:
+        GraspbenchError: The path, or the first existing entry above it, is not a folder, or that
+            folder is not writable.
+    """
+    long = [part for part in Path(path).parts if len(os.fsencode(part)) > 255]
+    if long:
+        raise GraspbenchError(f"{what} {path} is not writable: the name {long[0][:40]}... is too long")
+    probe = Path(os.path.abspath(path))
+    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        where = "it is not a folder" if probe == Path(os.path.abspath(path)) else f"{probe} is not a folder"
+        raise GraspbenchError(f"{what} {path} is not writable: {where}")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise GraspbenchError(f"{what} {path} is not writable: permission denied in {probe}")
 
 
 def _machine() -> dict[str, Any]:
@@ -48,23 +90,191 @@ def _machine() -> dict[str, Any]:
     }
 
 
-def run_from_config(cfg: Any) -> int:
-    """Run the study a composed config describes; returns a process exit code."""
+# -- the closed schema -----------------------------------------------------------------------------------
 
-    from graspbench.config import _container, study_from_config
+
+def _schema_fields(schema: Any) -> dict[str, Any]:
+    """Field name -> type of a schema dataclass (string annotations evaluated where possible)."""
+    try:
+        hints = typing.get_type_hints(schema)
+    except Exception:  # an annotation that cannot be evaluated: fall back to the raw ones
+        hints = {}
+    return {f.name: hints.get(f.name, f.type) for f in dataclasses.fields(schema)}
+
+
+def _unknown_keys(value: Any, schema: Any, path: str, found: list[tuple[str, list[str]]]) -> None:
+    """Collect the keys of a plain config ``value`` that ``schema`` does not declare, or lacks.
+
+    Args:
+        value: A plain (unresolved) config container.
+        schema: Its schema: a dataclass, ``list[...]``, an optional of those, or anything else (not walked).
+        path: Dotted path of ``value``, ending with a dot ("" at the root).
+        found: Receives ``(dotted key, sorted keys valid there)``; a key the schema declares but the
+            config lacks (deleted with ``~key``) comes with an empty list.
+    """
+    if dataclasses.is_dataclass(schema) and isinstance(schema, type):
+        if not isinstance(value, dict):
+            return
+        fields = _schema_fields(schema)
+        for key, child in value.items():
+            if key not in fields:
+                found.append((f"{path}{key}", sorted(fields)))
+            else:
+                _unknown_keys(child, fields[key], f"{path}{key}.", found)
+        found.extend((f"{path}{key}", []) for key in fields if key not in value)
+        return
+    args = [a for a in typing.get_args(schema) if a is not type(None)]
+    if typing.get_origin(schema) is list and isinstance(value, list):
+        for i, child in enumerate(value):
+            _unknown_keys(child, args[0] if args else Any, f"{path}{i}.", found)
+    elif typing.get_origin(schema) in (typing.Union, types.UnionType) and len(args) == 1:
+        _unknown_keys(value, args[0], path, found)
+
+
+def _valid_keys_at(parent: str) -> list[str] | None:
+    """The keys the schema declares under the dotted ``parent`` ("" for the root), None if not a mapping."""
+    from graspbench.config import app_schema
+
+    schema: Any = app_schema()
+    for part in [p for p in parent.split(".") if p]:
+        fields = _schema_fields(schema) if dataclasses.is_dataclass(schema) else {}
+        if part not in fields:
+            return None
+        schema = fields[part]
+    return sorted(_schema_fields(schema)) if dataclasses.is_dataclass(schema) else None
+
+
+def _unknown_key_message(key: str, valid: Sequence[str], overrides: Sequence[str]) -> str:
+    """One line naming an unknown key, the closest valid one and the keys valid beside it."""
+    parent, _, leaf = key.rpartition(".")
+    close = difflib.get_close_matches(leaf, valid, n=1)
+    hint = f" (did you mean {parent + '.' if parent else ''}{close[0]}?)" if close else ""
+    added = any(o.lstrip("+").split("=", 1)[0] == key for o in overrides if o.startswith("+"))
+    plus = "; '+' adds a config group (+experiment=NAME), not a key: the keys are fixed" if added else ""
+    where = f"keys of {parent}" if parent else "top-level keys"
+    return f"unknown key {key}{hint}{plus}; {where}: {', '.join(valid)}"
+
+
+def _check_closed(cfg: Any, overrides: Sequence[str] = ()) -> None:
+    """Refuse a composed config holding a key the schema does not declare.
+
+    Hydra lets ``+key=value`` add a key even to a structured config; the study's schema is closed, so
+    such a key (``+foo=1``, ``+planner.time_limt_s=0.5``) would otherwise reach the study's identity or
+    a settings class.
+
+    Raises:
+        ConfigError: Naming the first unknown key and the valid ones beside it.
+    """
+    from omegaconf import OmegaConf
+
+    from graspbench.config import app_schema
+
+    plain = OmegaConf.to_container(cfg, resolve=False)
+    if not isinstance(plain, dict):
+        raise ConfigError("the configuration must be a mapping")
+    plain.pop("hydra", None)
+    found: list[tuple[str, list[str]]] = []
+    _unknown_keys(plain, app_schema(), "", found)
+    if found:
+        key, valid = found[0]
+        if not valid:
+            raise ConfigError(f"key {key} is missing (removed with ~{key}?); set a value instead: {key}=...")
+        raise ConfigError(_unknown_key_message(key, valid, overrides))
+
+
+def _identity(cfg: Any) -> dict[str, Any]:
+    """The settings that identify the study of a run folder (stored in its meta.json)."""
+    from graspbench.config import _container
+
+    return {k: v for k, v in _container(cfg).items() if k not in _NOT_IDENTITY}
+
+
+# -- folders ----------------------------------------------------------------------------------------------
+
+
+def _sweep_folders(cfg: Any, job_dir: Path | None) -> None:
+    """Give a job of a ``--multirun`` sweep its own run and report folders, unless they were set.
+
+    A single run keeps the defaults ``runs/<name>`` and ``results/<name>``. A sweep job left at those
+    defaults writes its records to Hydra's folder for the job (``hydra.sweep.dir``/``hydra.sweep.subdir``,
+    by default ``runs/multirun/<name>/<its overrides>``) and its report to ``report/`` in there, so the
+    jobs of a sweep never share a folder and rerunning the sweep resumes each job.
+
+    Args:
+        cfg: The job's config (without its ``hydra`` node); ``output`` is updated in place.
+        job_dir: Hydra's output folder of the job, or None for a single run.
+    """
+    if job_dir is None:
+        return
+    name = str(cfg.name)
+    if str(cfg.output.run_dir) == f"runs/{name}":
+        cfg.output.run_dir = str(job_dir)
+    if str(cfg.output.report_dir) == f"results/{name}":
+        cfg.output.report_dir = str(job_dir / "report")
+
+
+def _running_sweep_job_dir() -> Path | None:
+    """Hydra's output folder of the running job when it belongs to a ``--multirun`` sweep, else None."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    if not HydraConfig.initialized():
+        return None
+    hc = HydraConfig.get()
+    if hc.mode != RunMode.MULTIRUN:
+        return None
+    out = Path(str(hc.runtime.output_dir))
+    with contextlib.suppress(ValueError):  # shown relative to the working folder when inside it
+        out = out.relative_to(Path.cwd())
+    return out
+
+
+def _hydra_log() -> Path | None:
+    """The log file Hydra writes for the running job (None outside Hydra or when there is none)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return None
+    hc = HydraConfig.get()
+    log = Path(str(hc.runtime.output_dir)) / f"{hc.job.name}.log"
+    return log if log.is_file() else None
+
+
+def _study_rows(frame: Any, keys: Sequence[Any]) -> Any:
+    """The rows of ``frame`` (a record table) whose trial is one of ``keys``."""
+    from graspbench.experiment.store import KEY_COLUMNS
+
+    wanted = {tuple("" if getattr(k, c) is None else getattr(k, c) for c in KEY_COLUMNS) for k in keys}
+    cols = frame[list(KEY_COLUMNS)].astype(object).fillna("")
+    mask = [row in wanted for row in cols.itertuples(index=False, name=None)]
+    return frame[mask].reset_index(drop=True)
+
+
+def run_from_config(cfg: Any) -> int:
+    """Run the study a composed config describes: trials, records, then the report.
+
+    Args:
+        cfg: The composed config (Hydra's job config, without its ``hydra`` node).
+
+    Returns:
+        The process exit code: 0 when every trial finished, 1 when some trial raised (its error
+        record is retried by the next run of the same command), 2 for bad input, 130 when
+        interrupted.
+    """
+    from graspbench.config import study_from_config
     from graspbench.experiment.runner import run_study
     from graspbench.experiment.store import RecordStore
     from graspbench.experiment.trial import run_trial
-    from graspbench.report.tables import write_report
+    from graspbench.report import write_report
 
     try:
+        _check_closed(cfg)
+        _sweep_folders(cfg, _running_sweep_job_dir())
         study = study_from_config(cfg)
         run_dir, report_dir = Path(study.run_dir), Path(study.report_dir)
-        _check_writable(run_dir, "run folder")
+        _check_writable(run_dir, "run folder")  # both checked before either is created
         _check_writable(report_dir, "report folder")
-        c = _container(cfg)
-        identity = {k: v for k, v in c.items() if k not in ("hydra", "output", "executor", "trials", "name")}
-        store = RecordStore(run_dir, settings=identity)
+        store = RecordStore(run_dir, settings=_identity(cfg))
         t0 = time.perf_counter()
         summary = run_study(
             list(study.keys),
@@ -77,34 +287,49 @@ def run_from_config(cfg: Any) -> int:
             progress=study.progress,
         )
         wall = time.perf_counter() - t0
-        frame = store.frame()
         store.export()
-        keys = {k.as_dict()["object"] for k in study.keys}
-        frame = frame[frame["object"].isin(keys)]
+        frame = _study_rows(store.frame(), study.keys)
         meta = {
             "command": "graspbench " + " ".join(sys.argv[1:]),
             "study": study.name,
-            "trials_per_condition": int(c["trials"]),
+            "trials_per_condition": int(cfg.trials),
             "trials_run_now": summary.n_run,
             "trials_resumed": summary.n_skipped,
+            "trials_retried": summary.n_retried,
             "errors": summary.n_errors,
             "wall_time_s": round(wall, 1),
             "machine": _machine(),
         }
         written = write_report(frame, report_dir, meta=meta)
     except GraspbenchError as exc:
-        _fail(str(exc))
+        _say_error(str(exc))
         return 2
     except KeyboardInterrupt:
-        print("graspbench: interrupted; finished trials are kept and a rerun resumes", file=sys.stderr)
+        print(f"{_PROG}: interrupted; finished trials are kept and a rerun resumes", file=sys.stderr)
         return 130
     ok = frame.groupby("selection")["success"].mean()
+    retried = f" ({summary.n_retried} retried after an error)" if summary.n_retried else ""
     print(
-        f"graspbench: {summary.n_run} trials run, {summary.n_skipped} resumed, {summary.n_errors} errors, "
-        f"{wall:.1f} s; success by selection: " + ", ".join(f"{s} {ok[s]:.0%}" for s in ok.index)
+        f"{_PROG}: {summary.n_run} trials run{retried}, {summary.n_skipped} resumed, {summary.n_errors} "
+        f"errors, {wall:.1f} s; success by selection: " + ", ".join(f"{s} {ok[s]:.0%}" for s in ok.index)
     )
-    print(f"graspbench: records in {run_dir}, tables and report in {report_dir} ({len(written)} files)")
-    return 1 if summary.n_errors and summary.n_errors == summary.n_run and summary.n_run > 0 else 0
+    print(f"{_PROG}: records in {run_dir}, tables and report in {report_dir} ({len(written)} files)")
+    errors = frame[frame["failure_reason"].fillna("").eq("error")]
+    if errors.empty:
+        return 0
+    n_failed = len(errors.drop_duplicates(list(errors.columns[:6])))
+    first = errors["error"].dropna()
+    log = _hydra_log()
+    _say_error(
+        f"{n_failed} of {len(study.keys)} trials raised an error"
+        + (f" (first: {first.iloc[0]})" if not first.empty else "")
+        + (f"; tracebacks in {log}" if log else "")
+        + f"; their records in {run_dir} say which; rerun the same command to retry them"
+    )
+    return 1
+
+
+# -- the pre-check ----------------------------------------------------------------------------------------
 
 
 def _one_line(exc: BaseException) -> str:
@@ -144,99 +369,344 @@ def _one_line(exc: BaseException) -> str:
     return msg
 
 
-def precheck(overrides: list[str]) -> None:
-    """Compose and validate the config once, before Hydra's runner, to report bad input in one line.
+def _composition_message(exc: BaseException, overrides: Sequence[str]) -> str:
+    """One line for a failed composition; an unknown key is named with the valid ones (not Hydra's
+    advice to add it with ``+``, which the closed schema refuses)."""
+    match = re.match(r"Could not override '([^']+)'", str(exc))
+    cause = exc.__cause__ or exc.__context__
+    if match and cause is not None and re.search(r"Key '[^']+' (is )?not in", str(cause)):
+        key = match.group(1)
+        valid = _valid_keys_at(key.rpartition(".")[0])
+        if valid is not None and key.rpartition(".")[2] in valid:  # a key of the schema, deleted before
+            return f"{key} cannot be set after being removed (~{key}); drop the ~{key}"
+        if valid is not None:
+            return _unknown_key_message(key, valid, overrides)
+    return _one_line(exc)
+
+
+def _sweep_jobs(overrides: Sequence[str]) -> list[list[str]]:
+    """The overrides of each job of a ``--multirun`` sweep, expanded as Hydra's basic sweeper does.
+
+    Hydra's override parser reads the command; each sweep (``a,b``, ``range(...)``, ``choice(...)``)
+    multiplies the jobs, in the basic sweeper's order. Under another sweeper (``hydra/sweeper=...``),
+    whose search space this cannot know, the command is checked as one job with the sweeps left out.
 
     Raises:
-        GraspbenchError: with the condensed Hydra/OmegaConf message.
+        GraspbenchError: An override does not parse, or the basic sweeper cannot expand a sweep.
     """
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(list(overrides))
+    except Exception as exc:
+        raise GraspbenchError(_one_line(exc)) from None
+    other_sweeper = any(
+        o.get_key_element() == "hydra/sweeper" and o.get_value_element_as_str() != "basic" for o in parsed
+    )
+    axes: dict[str, list[str]] = {}
+    for o in parsed:
+        key = o.get_key_element()
+        if not o.is_sweep_override():
+            axes[key] = [f"{key}={o.get_value_element_as_str()}"]
+        elif other_sweeper:
+            continue
+        elif o.is_discrete_sweep():
+            axes[key] = [f"{key}={v}" for v in o.sweep_string_iterator()]
+        else:
+            raise GraspbenchError(
+                f"{o.input_line}: the basic sweeper expands lists (a,b), range(...) and choice(...) only"
+            )
+    return [list(job) for job in itertools.product(*axes.values())]
+
+
+@dataclasses.dataclass(frozen=True)
+class _Job:
+    """What the pre-check learnt of one job: its run folder and its trials."""
+
+    run_dir: Path
+    keys: frozenset[tuple[Any, ...]]
+
+
+def _check_job(config_name: str, overrides: list[str], num: int | None) -> _Job:
+    """Compose one job as Hydra will and check it; see :func:`precheck`.
+
+    Args:
+        config_name: Primary config name.
+        overrides: The job's overrides.
+        num: The job's number in a ``--multirun`` sweep, None for a single run.
+    """
+    from hydra import compose
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+    from omegaconf import open_dict, read_write
 
     from graspbench.config import study_from_config
-    from graspbench.paths import configs_dir
+    from graspbench.experiment.store import META_FILE, RecordStore
 
-    GlobalHydra.instance().clear()
     try:
-        with initialize_config_dir(config_dir=str(configs_dir()), version_base="1.3"):
-            cfg = compose("config", overrides=overrides)
+        cfg = compose(config_name, overrides=overrides, return_hydra_config=True)
     except GraspbenchError:
         raise
     except Exception as exc:
-        raise GraspbenchError(_one_line(exc)) from exc
+        raise GraspbenchError(_composition_message(exc, overrides)) from None
+    _check_closed(cfg, overrides)
+    try:  # the job's own Hydra folder, as hydra.core.utils.run_job derives it
+        with read_write(cfg.hydra), open_dict(cfg.hydra):
+            if num is None:
+                hydra_dir = Path(str(cfg.hydra.run.dir))
+            else:
+                cfg.hydra.job.num = num
+                cfg.hydra.job.id = str(num)
+                hydra_dir = Path(str(cfg.hydra.sweep.dir)) / str(cfg.hydra.sweep.subdir)
+            cfg.hydra.runtime.output_dir = os.path.abspath(hydra_dir)
+            cfg.hydra.mode = RunMode.RUN if num is None else RunMode.MULTIRUN
+        HydraConfig.instance().set_config(cfg)  # so that ${hydra:...} resolves as in the job
+        with open_dict(cfg):
+            del cfg["hydra"]
+    except GraspbenchError:
+        raise
+    except Exception as exc:
+        raise GraspbenchError(_one_line(exc)) from None
+    _sweep_folders(cfg, None if num is None else hydra_dir)
+    study = study_from_config(cfg)
+    run_dir = Path(study.run_dir)
+    _check_writable(run_dir, "run folder")
+    _check_writable(Path(study.report_dir), "report folder")
+    _check_writable(hydra_dir, "Hydra output folder (hydra.run.dir / hydra.sweep.dir)")
+    if (run_dir / META_FILE).is_file():  # a run folder of another study is refused before anything runs
+        RecordStore(run_dir, settings=_identity(cfg), read_only=True)
+    return _Job(Path(os.path.abspath(run_dir)), frozenset(k.as_tuple() for k in study.keys))
+
+
+def _config_dir(config_path: str | None) -> str:
+    """The primary config folder: ``--config-path`` (as Hydra reads it) or the package's configs."""
+    from graspbench.paths import configs_dir
+
+    if config_path is None:
+        return str(configs_dir())
+    if os.path.isabs(config_path):
+        return config_path
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), config_path)  # beside hydra.main's file
+
+
+def precheck(
+    overrides: Sequence[str],
+    *,
+    multirun: bool = False,
+    config_name: str | None = None,
+    config_path: str | None = None,
+    config_dir: str | None = None,
+) -> list[_Job]:
+    """Compose and check every job of a command before Hydra runs it, creating nothing.
+
+    A single run is one job; a ``--multirun`` sweep is expanded as Hydra's basic sweeper expands it.
+    Each job is composed the way Hydra will compose it (``hydra.*`` overrides included), checked
+    against the closed schema, turned into a study (every name and value validated) and its folders
+    probed: the run and report folders and Hydra's own must be writable, a run folder of another
+    study is refused, and no two jobs of a sweep may share a run folder.
+
+    Args:
+        overrides: The command's overrides.
+        multirun: The command is a ``--multirun`` sweep.
+        config_name: Primary config name (``--config-name``; default ``config``).
+        config_path: Primary config folder (``--config-path``).
+        config_dir: An extra config folder (``--config-dir``).
+
+    Returns:
+        The jobs: their run folders and trial keys.
+
+    Raises:
+        GraspbenchError: For the first bad job, with a one-line message.
+    """
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.hydra_config import HydraConfig
+
+    extra: list[str] = []
+    if config_dir is not None:
+        if not os.path.isdir(config_dir):
+            raise GraspbenchError(f"--config-dir {config_dir} is not a folder")
+        extra = [f"hydra.searchpath=[file://{os.path.abspath(config_dir)}]"]
+    jobs = _sweep_jobs(overrides) if multirun else [list(overrides)]
+    checked: list[_Job] = []
+    owner: dict[Path, int] = {}
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=_config_dir(config_path), version_base="1.3"):
+            for num, job in enumerate(jobs):
+                try:
+                    found = _check_job(config_name or "config", [*extra, *job], num if multirun else None)
+                except GraspbenchError as exc:
+                    if len(jobs) < 2:
+                        raise
+                    raise GraspbenchError(f"sweep job #{num} ({' '.join(job)}): {exc}") from None
+                if found.run_dir in owner:
+                    raise GraspbenchError(
+                        f"sweep jobs #{owner[found.run_dir]} and #{num} would share the run folder "
+                        f"{found.run_dir}; leave output.run_dir at its default (a folder per job) or make "
+                        "it differ per job, e.g. output.run_dir=runs/NAME/${hydra:job.override_dirname}"
+                    )
+                owner[found.run_dir] = num
+                checked.append(found)
     finally:
         GlobalHydra.instance().clear()
-    # Every value and folder is checked before Hydra creates its run folder.
-    study = study_from_config(cfg)
-    _check_writable(Path(study.run_dir), "run folder")
-    _check_writable(Path(study.report_dir), "report folder")
+        HydraConfig.instance().cfg = None  # type: ignore[assignment]  # Hydra sets its own for the run
+    return checked
+
+
+def _unfinished(jobs: Sequence[_Job]) -> list[Path]:
+    """Run folders of sweep jobs that hold error records (or no record) of some of their trials."""
+    from graspbench.experiment.store import RecordStore
+
+    bad = []
+    for job in jobs:
+        if not job.run_dir.is_dir():  # e.g. a launcher on other machines: not known here
+            continue
+        try:
+            store = RecordStore(job.run_dir, settings=None, read_only=True)
+        except GraspbenchError:
+            bad.append(job.run_dir)
+            continue
+        if not job.keys <= store.done_keys():
+            bad.append(job.run_dir)
+    return bad
+
+
+def _usage_error(message: str) -> NoReturn:
+    _fail(f"{message} (see {_PROG} --help)")
 
 
 def main() -> None:
-    """``graspbench``: the Hydra entry point."""
+    """``graspbench [overrides]``: the Hydra entry point, every job pre-checked first.
+
+    Before Hydra creates any folder, :func:`precheck` composes and checks every job the command
+    describes (one, or each job of a ``--multirun`` sweep): bad input stops with one line on stderr
+    and exit status 2. Hydra's flags that run no study (``--help``, ``--cfg``, ``--info``, ...) go to
+    Hydra as they are. Exit status 1 when some trial raised (the summary line says how many).
+    """
     import hydra
+    from hydra._internal.utils import get_args_parser  # the parser hydra.main reads the command with
 
     from graspbench.config import register_schema
-    from graspbench.paths import configs_dir
 
     register_schema()
-    args = sys.argv[1:]
-    # Plain runs (no Hydra flags, no sweeps) are composed once first for one-line errors.
-    if not any(a.startswith("-") for a in args) and not any(a.startswith("hydra") for a in args):
+    parser = get_args_parser()
+    parser.prog = _PROG
+    parser.error = _usage_error  # type: ignore[method-assign]
+    args = parser.parse_args(sys.argv[1:])
+    jobs: list[_Job] = []
+    multirun = args.multirun or "hydra.mode=MULTIRUN" in args.overrides  # Hydra >= 1.2 takes either
+    if not any(getattr(args, flag, None) for flag in _UNCHECKED_FLAGS):
         try:
-            precheck(args)
+            jobs = precheck(
+                args.overrides,
+                multirun=multirun,
+                config_name=args.config_name,
+                config_path=args.config_path,
+                config_dir=args.config_dir,
+            )
         except GraspbenchError as exc:
             _fail(str(exc))
+    codes: list[int] = []
 
-    @hydra.main(version_base="1.3", config_path=str(configs_dir()), config_name="config")
+    @hydra.main(version_base="1.3", config_path=_config_dir(None), config_name="config")
     def _app(cfg: Any) -> None:
         code = run_from_config(cfg)
-        if code:
+        if code == 130 or (code and not multirun):
             sys.exit(code)
+        codes.append(code)  # a sweep goes on to its next job
 
     _app()
+    if multirun and jobs:
+        unfinished = _unfinished(jobs)
+        if unfinished or any(codes):
+            n = max(len(unfinished), sum(1 for c in codes if c))
+            _fail(
+                f"{n} of {len(jobs)} sweep jobs did not finish every trial"
+                + (f" ({', '.join(str(p) for p in unfinished)})" if unfinished else "")
+                + "; rerun the same command to retry them",
+                code=max([1, *codes]),
+            )
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, ``<prog>: error: <message>``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        _fail(f"{message} (see {self.prog} --help)", prog=self.prog)
 
 
 def report_main(argv: list[str] | None = None) -> None:
-    """``graspbench-report RUN_DIR [--out DIR]``: tables and report from existing records."""
-    from graspbench.experiment.store import RecordStore
-    from graspbench.report.tables import write_report
+    """``graspbench-report RUN_DIR [--out DIR]``: tables and report from existing records.
 
-    ap = argparse.ArgumentParser(prog="graspbench-report", description=report_main.__doc__)
-    ap.add_argument("run_dir", type=Path, help="run folder holding records.jsonl")
+    RUN_DIR holds ``records.jsonl`` (a run folder) or ``records.parquet`` (e.g. the committed
+    ``results/paper``); it is only read. The report goes to ``--out``, by default ``RUN_DIR/report``.
+    Bad input (no folder, no or empty records, an unwritable output folder) stops with one line on
+    stderr and exit status 2, before any output folder is created.
+    """
+    from graspbench.experiment.store import read_records
+    from graspbench.report import load_paper_tables, prepare_records, write_report
+
+    prog = "graspbench-report"
+    ap = _OneLineParser(prog=prog, description="Tables, plots and report.md from the records of a study.")
+    ap.add_argument("run_dir", type=Path, help="folder holding records.jsonl or records.parquet (only read)")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default: RUN_DIR/report)")
     args = ap.parse_args(argv)
+    out: Path = args.out if args.out is not None else args.run_dir / "report"
     try:
-        if not (args.run_dir / "records.jsonl").is_file():
-            raise GraspbenchError(f"no records in {args.run_dir} (expected {args.run_dir / 'records.jsonl'})")
-        store = RecordStore(args.run_dir, settings=None)
-        out = args.out or args.run_dir / "report"
-        _check_writable(out, "report folder")
-        frame = store.frame()
-        written = write_report(
-            frame, out, meta={"command": "graspbench-report " + " ".join(argv or sys.argv[1:])}
-        )
+        records = prepare_records(read_records(args.run_dir))
+        paper = load_paper_tables()
+        try:
+            _check_writable(out, "report folder")
+        except GraspbenchError as exc:
+            hint = "" if args.out is not None else "; pass --out DIR to write the report elsewhere"
+            raise GraspbenchError(f"{exc}{hint}") from None
+        command = " ".join([prog, *(argv if argv is not None else sys.argv[1:])])
+        written = write_report(records, out, paper=paper, meta={"command": command})
     except GraspbenchError as exc:
-        _fail(str(exc))
-        return
-    print(f"graspbench-report: {len(frame)} records -> {out} ({len(written)} files)")
+        _fail(str(exc), prog=prog)
+    except OSError as exc:  # a write failing half-way (disk full, ...)
+        _fail(f"cannot write the report in {out}: {exc.strerror or exc}", prog=prog)
+    print(f"{prog}: {len(records)} records -> {out} ({len(written)} files)")
+
+
+def _check_png_target(path: Path) -> None:
+    """Refuse an output picture path that cannot be written, without creating anything.
+
+    Raises:
+        GraspbenchError: ``path`` is not a ``.png`` name, is a folder, or its folder cannot be written.
+    """
+    if path.suffix.lower() != ".png":
+        raise GraspbenchError(f"--out {path} must name a .png file")
+    if path.is_dir():
+        raise GraspbenchError(f"--out {path} is a folder; name a .png file")
+    _check_writable(path.absolute().parent, "folder of --out")
 
 
 def render_main(argv: list[str] | None = None) -> None:
-    """``graspbench-render``: a PNG of the default scene (MUJOCO_GL=egl works headless)."""
-    from graspbench.report.render import render_default_scene
+    """``graspbench-render [--out PNG] [--object NAME]``: a PNG of the default scene.
 
-    ap = argparse.ArgumentParser(prog="graspbench-render", description=render_main.__doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/scene.png"))
-    ap.add_argument("--object", default="master_chef_can")
+    Writes ``scene.png`` in the working folder unless ``--out`` names another file (the README's
+    picture is regenerated with ``--out results/scene.png``). ``MUJOCO_GL=egl`` renders headless.
+    Bad input stops with one line on stderr and exit status 2, before anything is written.
+    """
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported
+    from graspbench.viz.render import DEFAULT_OBJECT, render_default_scene
+
+    prog = "graspbench-render"
+    description = "A PNG of the default scene: the arm at home, an object on the table."
+    ap = _OneLineParser(prog=prog, description=description)
+    ap.add_argument("--out", type=Path, default=Path("scene.png"), help="PNG file (default: scene.png)")
+    ap.add_argument("--object", default=DEFAULT_OBJECT, help=f"object on the table ({DEFAULT_OBJECT})")
     args = ap.parse_args(argv)
-    os.environ.setdefault("MUJOCO_GL", "egl")
     try:
+        _check_png_target(args.out)
         path = render_default_scene(args.out, args.object)
     except GraspbenchError as exc:
-        _fail(str(exc))
-        return
-    print(f"graspbench-render: wrote {path}")
+        _fail(str(exc), prog=prog)
+    except OSError as exc:
+        _fail(f"cannot write {args.out}: {exc.strerror or exc}", prog=prog)
+    print(f"{prog}: wrote {path}")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,15 @@
 """Structured-config schema of the Hydra CLI and its conversion to typed settings.
 
 The schema (registered in Hydra's ConfigStore as ``graspbench_schema``) makes Hydra reject an
-unknown key or a value of the wrong type at start-up. :func:`study_from_config` then turns the
-composed config into plain frozen dataclasses (``StudySettings``, trial keys), checking every
-name and range before any trial runs. Library code never sees a DictConfig.
+unknown key or a value of the wrong type at start-up. It is derived from the settings dataclasses
+(:class:`~graspbench.experiment.settings.StudySettings` and the configs it holds), which are the
+single source of field names, types and defaults. :func:`study_from_config` then turns the
+composed config into those frozen dataclasses and the trial keys, checking every name, range and
+object file before any trial runs. Library code never sees a DictConfig.
+
+Config keys beside the groups: ``name``, ``trials``, ``seed``, ``selections``, ``studies``,
+``object_dirs`` (further folders of object YAMLs, relative to the working folder, e.g.
+``object_dirs=[my_objects]``), ``output``.
 """
 
 from __future__ import annotations
@@ -12,58 +18,73 @@ import dataclasses
 import functools
 import typing
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+from hydra.core.config_store import ConfigStore
+from hydra.core.hydra_config import HydraConfig
 from omegaconf import MISSING, DictConfig, OmegaConf
 
 from graspbench.errors import ConfigError, UnknownNameError
+from graspbench.experiment.key import TrialKey
+from graspbench.experiment.runner import EXECUTORS
+from graspbench.experiment.settings import StudySettings
+from graspbench.grasps import GraspConfig
+from graspbench.metric import MetricConfig
+from graspbench.planning.config import PlannerConfig
+from graspbench.robot.arm import ARMS
+from graspbench.tasks.conditions import validate_condition
+from graspbench.tasks.pick_place import PickPlaceConfig
+from graspbench.tasks.pour import PourConfig
+from graspbench.tasks.sampling import REGION_KEYS, SamplingRegion
+from graspbench.world.catalog import load_object
+from graspbench.world.scene import SceneConfig
+
+__all__ = ["Study", "app_schema", "register_schema", "study_from_config"]
+
+_DEFAULTS = StudySettings()
+"""The settings' defaults, which the schema's defaults are read from."""
 
 
-def _schema(cls: type, name: str) -> type:
-    """A Hydra schema dataclass mirroring a frozen settings dataclass (tuples become lists).
+def _list_field(hint: Any, default: Any) -> tuple[Any, Any]:
+    """A schema field for a tuple-typed setting: ``list[elem]`` with the tuple's items as default."""
+    args = [a for a in typing.get_args(hint) if a is not Ellipsis]
+    elem = args[0] if args else Any
+    return list[elem], field(default_factory=functools.partial(list, default))  # type: ignore[valid-type]
 
-    The settings classes stay the single source of field names, types and defaults; the schema
-    only lets OmegaConf check keys and types at composition time.
+
+def _schema(cls: type, name: str, default: Any = None) -> type:
+    """A Hydra schema dataclass mirroring a frozen settings dataclass.
+
+    Tuples become lists; a nested :class:`~graspbench.tasks.sampling.SamplingRegion` becomes its
+    flat task keys (:data:`~graspbench.tasks.sampling.REGION_KEYS`); other nested dataclasses are
+    left to their own group.
+
+    Args:
+        cls: The settings dataclass.
+        name: Name of the schema class.
+        default: The instance whose values are the defaults (default: ``cls()``).
     """
     hints = typing.get_type_hints(cls)
+    instance = cls() if default is None else default
     specs: list[tuple[str, Any, Any]] = []
     for f in dataclasses.fields(cls):
-        hint = hints[f.name]
-        factory: Any = f.default_factory
-        default = f.default if f.default is not dataclasses.MISSING else factory()
-        origin = typing.get_origin(hint)
-        if origin is tuple:
-            args = [a for a in typing.get_args(hint) if a is not Ellipsis]
-            elem = args[0] if args else Any
-            make: Any = functools.partial(list, default)
-            specs.append((f.name, list[elem], field(default_factory=make)))  # type: ignore[valid-type]
-        elif dataclasses.is_dataclass(default):
-            continue  # nested settings are not part of these flat groups
+        hint, value = hints[f.name], getattr(instance, f.name)
+        if isinstance(value, SamplingRegion):
+            region_hints = typing.get_type_hints(SamplingRegion)
+            for key, attr in REGION_KEYS.items():
+                sub_hint, sub_value = region_hints[attr], getattr(value, attr)
+                if typing.get_origin(sub_hint) is tuple:
+                    specs.append((key, *_list_field(sub_hint, sub_value)))
+                else:
+                    specs.append((key, sub_hint, field(default=sub_value)))
+        elif typing.get_origin(hint) is tuple:
+            specs.append((f.name, *_list_field(hint, value)))
+        elif dataclasses.is_dataclass(value):
+            continue  # nested settings are groups of their own
         else:
-            specs.append((f.name, hint, field(default=default)))
+            specs.append((f.name, hint, field(default=value)))
     return dataclasses.make_dataclass(name, specs)
-
-
-def _schemas() -> dict[str, type]:
-    from graspbench.grasps import GraspConfig
-    from graspbench.planning.pipeline import PlannerConfig
-    from graspbench.tasks.pick_place import PickPlaceConfig
-    from graspbench.tasks.pour import PourConfig
-    from graspbench.world.scene import SceneConfig
-
-    return {
-        "scene": _schema(SceneConfig, "SceneConf"),
-        "pick_place": _schema(PickPlaceConfig, "PickPlaceConf"),
-        "pour": _schema(PourConfig, "PourConf"),
-        "planner": _schema(PlannerConfig, "PlannerConf"),
-        "grasps": _schema(GraspConfig, "GraspsConf"),
-    }
-
-
-@dataclass
-class RobotConf:
-    name: str = "lwa4"
-    ready_pos: list[float] = field(default_factory=lambda: [0.30, -0.45, 1.10])
 
 
 @dataclass
@@ -89,41 +110,47 @@ class OutputConf:
 
 
 def app_schema() -> type:
-    """The whole config's schema (built from the settings dataclasses)."""
-    sch = _schemas()
+    """The whole config's schema, built from the settings dataclasses."""
+    pick_place = _schema(PickPlaceConfig, "PickPlaceConf", _DEFAULTS.pick_place)
+    pour = _schema(PourConfig, "PourConf", _DEFAULTS.pour)
+    grasps = _schema(GraspConfig, "GraspsConf", _DEFAULTS.grasps)
+    scene = _schema(SceneConfig, "SceneConf", _DEFAULTS.scene)
+    planner = _schema(PlannerConfig, "PlannerConf", _DEFAULTS.planner)
     task = dataclasses.make_dataclass(
         "TaskConf",
         [
-            ("pick_place", sch["pick_place"], field(default_factory=sch["pick_place"])),
-            ("pour", sch["pour"], field(default_factory=sch["pour"])),
+            ("pick_place", pick_place, field(default_factory=pick_place)),
+            ("pour", pour, field(default_factory=pour)),
         ],
     )
+    metric_base = _schema(MetricConfig, "MetricBaseConf", _DEFAULTS.metric)
     metric = dataclasses.make_dataclass(
         "MetricConf",
+        [("grasps", grasps, field(default_factory=grasps))],
+        bases=(metric_base,),
+    )
+    robot = dataclasses.make_dataclass(
+        "RobotConf",
         [
-            ("psi_step_deg", float, field(default=10.0)),
-            ("exist_psi_step_deg", float, field(default=20.0)),
-            ("grasps", sch["grasps"], field(default_factory=sch["grasps"])),
+            ("name", str, field(default=_DEFAULTS.robot)),
+            ("ready_pos", *_list_field(tuple[float, ...], _DEFAULTS.ready_pos)),
         ],
     )
     return dataclasses.make_dataclass(
         "AppConf",
         [
-            ("robot", RobotConf, field(default_factory=RobotConf)),
-            ("scene", sch["scene"], field(default_factory=sch["scene"])),
+            ("robot", robot, field(default_factory=robot)),
+            ("scene", scene, field(default_factory=scene)),
             ("task", task, field(default_factory=task)),
-            ("planner", sch["planner"], field(default_factory=sch["planner"])),
+            ("planner", planner, field(default_factory=planner)),
             ("metric", metric, field(default_factory=metric)),
             ("executor", ExecutorConf, field(default_factory=ExecutorConf)),
             ("object", Any, field(default=None)),
+            ("object_dirs", *_list_field(tuple[str, ...], _DEFAULTS.object_dirs)),
             ("name", str, field(default="paper")),
             ("trials", int, field(default=250)),
             ("seed", int, field(default=0)),
-            (
-                "selections",
-                list[str],
-                field(default_factory=lambda: ["start", "goal", "avg", "worst", "random"]),
-            ),
+            ("selections", *_list_field(tuple[str, ...], _DEFAULTS.selections)),
             ("studies", list[StudyConf], field(default_factory=list)),
             ("output", OutputConf, field(default_factory=OutputConf)),
         ],
@@ -132,29 +159,34 @@ def app_schema() -> type:
 
 def register_schema() -> None:
     """Register the schema in Hydra's ConfigStore (idempotent)."""
-    from hydra.core.config_store import ConfigStore
-
     ConfigStore.instance().store(name="graspbench_schema", node=app_schema())
 
 
 @dataclass(frozen=True)
 class Study:
-    """A parsed study: typed settings, trial keys and how to run them."""
+    """A parsed study: typed settings, trial keys and how to run them.
+
+    Attributes:
+        name: Study name (``name``).
+        settings: Everything a trial depends on besides its key.
+        keys: Every trial of the study, in (study, object, receiver, trial) order.
+        executor: ``local``, ``serial`` or ``ray``.
+        workers: Worker processes (0: all cores).
+        address: Ray cluster address, or ``None`` for a local Ray.
+        run_dir: Folder of the records (relative to the working folder).
+        report_dir: Folder of the tables, plots and report.
+        progress: Show a progress bar.
+    """
 
     name: str
-    settings: Any  # StudySettings
-    keys: tuple[Any, ...]  # TrialKey
+    settings: StudySettings
+    keys: tuple[TrialKey, ...]
     executor: str
     workers: int
     address: str | None
     run_dir: str
     report_dir: str
     progress: bool
-    meta: dict[str, Any]
-
-
-def _tuple(v: Any) -> tuple[Any, ...]:
-    return tuple(v) if v is not None else ()
 
 
 _T = typing.TypeVar("_T")
@@ -166,6 +198,13 @@ def _build(cls: type[_T], values: dict[str, Any]) -> _T:
     return cls(**kwargs)
 
 
+def _task_config(cls: type[_T], values: dict[str, Any], section: str) -> _T:
+    """A task's settings from its flat config section: the region keys become its SamplingRegion."""
+    region = SamplingRegion.from_flat(values, section)
+    rest = {k: v for k, v in values.items() if k not in REGION_KEYS}
+    return _build(cls, {**rest, "region": region})
+
+
 def _container(cfg: DictConfig | dict[str, Any]) -> dict[str, Any]:
     """A plain, resolved dict of a config."""
     out = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
@@ -174,21 +213,78 @@ def _container(cfg: DictConfig | dict[str, Any]) -> dict[str, Any]:
     return {str(k): v for k, v in out.items()}
 
 
+def _object_choice(c: dict[str, Any]) -> str | None:
+    """The option of the ``object`` group that was chosen (``object=<option>``), if known."""
+    choices = (
+        c.get("hydra", {}).get("runtime", {}).get("choices", {}) if isinstance(c.get("hydra"), dict) else {}
+    )
+    if choices.get("object"):
+        return str(choices["object"])
+    if HydraConfig.initialized():
+        choice = HydraConfig.get().runtime.choices.get("object")
+        return str(choice) if choice else None
+    return None
+
+
+def _only_object(node: Any, choice: str | None, object_dirs: tuple[str, ...]) -> str | None:
+    """The object an ``object=<option>`` override restricts the studies to (validated), or ``None``."""
+    if node is None:
+        return None
+    where = f"object={choice}" if choice else "object=<option>"
+    if not isinstance(node, dict) or not node:
+        raise ConfigError(
+            f"{where}: the object file is empty; it must hold at least name: <its file name> "
+            f"(an object YAML as in configs/object/)"
+        )
+    name = node.get("name")
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{where}: the object file has no 'name:' (name must equal the file name)")
+    load_object(name, object_dirs)  # the file the trials will use, validated
+    return name
+
+
+def _object_dirs(values: Any) -> tuple[str, ...]:
+    """``object_dirs`` as absolute paths (relative ones are taken from the working folder)."""
+    dirs = []
+    for d in values or ():
+        p = Path(str(d)).expanduser()
+        if not p.is_dir():
+            raise ConfigError(
+                f"object_dirs: folder {str(d)!r} does not exist (paths are relative to {Path.cwd()})"
+            )
+        dirs.append(str(p.resolve()))
+    return tuple(dirs)
+
+
+def _conditions(studies: list[dict[str, Any]], object_dirs: tuple[str, ...]) -> None:
+    """Check every study and every object and receiver it names (each object file is loaded)."""
+    for i, st in enumerate(studies):
+        task, variant = st["task"], st["variant"]
+        objects = list(st.get("objects") or [])
+        receivers = list(st.get("receivers") or [])
+        where = f"studies[{i}] ({task}/{variant})"
+        if not objects:
+            raise ConfigError(f"{where} lists no object (studies[].objects)")
+        if task == "pour" and not receivers:
+            raise ConfigError(f"{where}: a pour study needs at least one receiver (studies[].receivers)")
+        if task != "pour" and receivers:
+            raise ConfigError(f"{where}: a {task} study takes no receivers, got {receivers}")
+        for obj in objects:
+            for rec in receivers or [None]:
+                validate_condition(task, variant, obj, rec, object_dirs)
+
+
 def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
     """Turn a composed config into a :class:`Study`, validating every value.
+
+    Every object and receiver of every study is loaded and checked (its file, and the role the
+    study gives it) here, before any trial runs.
 
     Raises:
         ConfigError / UnknownNameError: for a bad value, naming it and the valid choices.
     """
-    from graspbench.experiment.trial import MetricConfig, StudySettings, TrialKey, validate_key
-    from graspbench.grasps import GraspConfig
-    from graspbench.planning.pipeline import PlannerConfig
-    from graspbench.robot.arm import ARMS
-    from graspbench.tasks.pick_place import PickPlaceConfig
-    from graspbench.tasks.pour import PourConfig
-    from graspbench.world.scene import SceneConfig
-
     c: dict[str, Any] = _container(cfg)
+    choice = _object_choice(c)
     c.pop("hydra", None)
     if c["robot"]["name"] not in ARMS:
         raise UnknownNameError("robot", c["robot"]["name"], ARMS)
@@ -196,46 +292,37 @@ def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
         raise ConfigError(f"trials must be a positive integer, got {c['trials']}")
     if int(c["seed"]) < 0:
         raise ConfigError(f"seed must be non-negative, got {c['seed']}")
+    object_dirs = _object_dirs(c.get("object_dirs"))
     settings = StudySettings(
         robot=c["robot"]["name"],
         scene=_build(SceneConfig, c["scene"]),
-        pick_place=_build(PickPlaceConfig, c["task"]["pick_place"]),
-        pour=_build(PourConfig, c["task"]["pour"]),
+        pick_place=_task_config(PickPlaceConfig, c["task"]["pick_place"], "task.pick_place"),
+        pour=_task_config(PourConfig, c["task"]["pour"], "task.pour"),
         grasps=_build(GraspConfig, c["metric"]["grasps"]),
         planner=_build(PlannerConfig, c["planner"]),
-        metric=MetricConfig(
-            psi_step_deg=float(c["metric"]["psi_step_deg"]),
-            exist_psi_step_deg=float(c["metric"]["exist_psi_step_deg"]),
-        ),
-        selections=_tuple(c["selections"]),
+        metric=_build(MetricConfig, {k: v for k, v in c["metric"].items() if k != "grasps"}),
+        selections=tuple(c["selections"] or ()),
         ready_pos=tuple(c["robot"]["ready_pos"]),  # type: ignore[arg-type]
+        object_dirs=object_dirs,
     )
     ex = c["executor"]
-    if ex["kind"] not in ("local", "serial", "ray"):
-        raise UnknownNameError("executor", ex["kind"], ("local", "serial", "ray"))
+    if ex["kind"] not in EXECUTORS:
+        raise UnknownNameError("executor", ex["kind"], EXECUTORS)
     if int(ex["workers"]) < 0:
         raise ConfigError(f"executor.workers must be >= 0 (0 = all cores), got {ex['workers']}")
-    only_object = c["object"]["name"] if isinstance(c.get("object"), dict) else None
+    only_object = _only_object(c.get("object"), choice, object_dirs)
     if not c["studies"]:
         raise ConfigError("the config defines no study (studies: [])")
+    _conditions(c["studies"], object_dirs)
     keys = []
     for st in c["studies"]:
-        objects = list(st["objects"])
-        if only_object is not None:
-            objects = [o for o in objects if o == only_object]
-        receivers = list(st.get("receivers") or [])
-        if st["task"] == "pour" and not receivers:
-            raise ConfigError("a pour study needs at least one receiver (studies[].receivers)")
+        objects = [o for o in st["objects"] if only_object is None or o == only_object]
         for obj in objects:
-            for rec in receivers or [None]:
+            for rec in list(st.get("receivers") or []) or [None]:
                 for i in range(int(c["trials"])):
-                    key = TrialKey(st["task"], st["variant"], obj, rec, i, int(c["seed"]))
-                    if i == 0:
-                        validate_key(key)
-                    keys.append(key)
+                    keys.append(TrialKey(st["task"], st["variant"], obj, rec, i, int(c["seed"])))
     if not keys:
         raise ConfigError(f"no trial to run: object={only_object!r} is in none of the studies")
-    meta = {"name": c["name"], "config": c}
     out = c["output"]
     return Study(
         name=c["name"],
@@ -247,5 +334,4 @@ def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
         run_dir=out["run_dir"],
         report_dir=out["report_dir"],
         progress=bool(out["progress"]),
-        meta=meta,
     )

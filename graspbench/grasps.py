@@ -18,11 +18,14 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
 from graspbench import spatial
 from graspbench.errors import ConfigError
+from graspbench.robot.arm import N_ARM
 from graspbench.robot.hand import APERTURE_RANGE_M, distal_hinge_z, hand_geometry, hand_qpos_for_aperture
 from graspbench.world.objects import ObjectModel
+from graspbench.world.scene import World
 
 RECT_SHAPES = ("box", "bottle")
 
@@ -157,15 +160,15 @@ def _candidates(obj: ObjectModel, cfg: GraspConfig) -> list[tuple[str, np.ndarra
 
 
 def generate_grasps(
-    obj: ObjectModel, cfg: GraspConfig | None = None, hand_check: object | None = None
+    obj: ObjectModel, cfg: GraspConfig | None = None, hand_check: World | None = None
 ) -> list[Grasp]:
     """Candidate grasps of an object, free of hand–object collision.
 
     Args:
         obj: The object.
         cfg: Generator parameters (defaults if omitted).
-        hand_check: A :class:`~graspbench.world.scene.World` holding ``obj`` used to reject
-            grasps whose preshaped hand touches the object; ``None`` skips the check.
+        hand_check: A world holding ``obj``, used to reject grasps whose preshaped hand touches
+            the object; ``None`` skips the check.
 
     Returns:
         The grasps, ids numbered 0..n-1 in generation order.
@@ -189,16 +192,21 @@ def generate_grasps(
     return grasps
 
 
-def hand_object_free(world: object, grasps: list[Grasp], q_arm: np.ndarray | None = None) -> np.ndarray:
+def hand_object_free(world: World, grasps: list[Grasp], q_arm: npt.ArrayLike | None = None) -> np.ndarray:
     """Mask of grasps whose preshaped hand does not touch the object.
 
     The object is placed at the grasp relative to the hand, with the arm at ``q_arm`` (a fixed
     posture away from the torso by default; the answer does not depend on it), and only contacts
     between hand geoms (bodies under the ``grasp_site`` body) and object geoms count.
-    """
-    from graspbench.world.scene import N_ARM, World
 
-    assert isinstance(world, World)
+    Args:
+        world: A world holding the grasps' object; its state is left unchanged.
+        grasps: Candidate grasps of that object.
+        q_arm: Arm configuration (7,) [rad] used for the check.
+
+    Returns:
+        Bool array (len(grasps),), True where the hand is free of the object.
+    """
     m = world.model
     d = mujoco.MjData(m)
     d.mocap_pos[:] = world.data.mocap_pos

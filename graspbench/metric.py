@@ -1,7 +1,8 @@
 """The arm-and-grasp metric m_ag: grasp metric m_g, m_a groups, orderings and selection rules.
 
 Everything here is a pure function over arrays (no simulator). The arm metric m_a itself (number
-of collision-free IK solutions) is computed elsewhere and passed in.
+of collision-free IK solutions) is computed by :mod:`graspbench.metric_arm` on the arm-angle grids
+of :class:`MetricConfig` and passed in.
 
 Definitions (one entry per candidate grasp, arrays of equal length N):
 
@@ -37,12 +38,33 @@ Decisions where the paper is silent:
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.spatial import validate_T
+from graspbench.vocabulary import SELECTIONS
+
+__all__ = [
+    "BOUNDARY_RTOL",
+    "GROUP_NAMES",
+    "MetricConfig",
+    "RankingFn",
+    "averaged_m_a",
+    "candidate_set",
+    "feature_scale",
+    "m_g",
+    "ma_groups",
+    "rank_m_ag",
+    "rank_m_ag_average",
+    "ranking",
+    "register_selection_rule",
+    "select",
+    "selection_rules",
+    "unregister_selection_rule",
+]
 
 BOUNDARY_RTOL = 1e-12
 """Relative tolerance: values this close (times the largest |m_a|) to a group boundary are on it."""
@@ -50,11 +72,32 @@ BOUNDARY_RTOL = 1e-12
 GROUP_NAMES = ("very_good", "good", "fair", "bad")
 """Names of the m_a groups, indexed by the group number returned by :func:`ma_groups`."""
 
-SELECTION_RULES = ("start", "goal", "avg", "worst", "random")
-"""The built-in selection rules (more can be added with :func:`register_selection_rule`)."""
-
 RankingFn = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.random.Generator | None], np.ndarray]
 """A selection rule: ``(m_a_start, m_a_goal, m_g, candidates_mask, rng) -> ranking`` (indices, best first)."""
+
+
+@dataclass(frozen=True)
+class MetricConfig:
+    """Settings of the arm metric m_a.
+
+    Attributes:
+        psi_step_deg: Arm-angle (ψ) grid of m_a [deg].
+        exist_psi_step_deg: ψ grid of the goal guesses' existence test [deg]; a whole multiple
+            of ``psi_step_deg``, so that its grid is a subset of the metric's.
+    """
+
+    psi_step_deg: float = 10.0
+    exist_psi_step_deg: float = 20.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.psi_step_deg) and 0 < self.psi_step_deg <= 180):
+            raise ConfigError(f"metric.psi_step_deg must be in (0, 180], got {self.psi_step_deg}")
+        ratio = self.exist_psi_step_deg / self.psi_step_deg
+        if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
+            raise ConfigError(
+                f"metric.exist_psi_step_deg must be a whole multiple of metric.psi_step_deg, "
+                f"got {self.exist_psi_step_deg} and {self.psi_step_deg}"
+            )
 
 
 # -------------------- validation
@@ -291,13 +334,14 @@ def _rule_random(
     return rng.permutation(np.flatnonzero(mask))
 
 
-_RULES: dict[str, RankingFn] = {
+_BUILT_IN: dict[str, RankingFn] = {
     "start": _rule_start,
     "goal": _rule_goal,
     "avg": _rule_avg,
     "worst": _rule_worst,
     "random": _rule_random,
 }
+_RULES: dict[str, RankingFn] = {name: _BUILT_IN[name] for name in SELECTIONS}  # vocabulary order
 
 
 def selection_rules() -> tuple[str, ...]:
@@ -319,7 +363,7 @@ def register_selection_rule(name: str, fn: RankingFn, overwrite: bool = False) -
     """
     if not isinstance(name, str) or not name:
         raise ConfigError(f"selection rule name must be a non-empty string, got {name!r}")
-    if name in SELECTION_RULES:
+    if name in SELECTIONS:
         raise ConfigError(f"selection rule {name!r} is built in and cannot be replaced")
     if name in _RULES and not overwrite:
         raise ConfigError(f"selection rule {name!r} is already registered; pass overwrite=True to replace it")
@@ -330,7 +374,7 @@ def register_selection_rule(name: str, fn: RankingFn, overwrite: bool = False) -
 
 def unregister_selection_rule(name: str) -> None:
     """Remove a user-registered selection rule (built-in rules cannot be removed)."""
-    if name in SELECTION_RULES:
+    if name in SELECTIONS:
         raise ConfigError(f"selection rule {name!r} is built in and cannot be removed")
     if name not in _RULES:
         raise UnknownNameError("selection rule", name, _RULES)
@@ -347,7 +391,7 @@ def ranking(
     """The full ordering of the candidate set G (``m_a_start > 0``) produced by a selection rule.
 
     Args:
-        rule: A name from :func:`selection_rules` (built-ins: ``SELECTION_RULES``).
+        rule: A name from :func:`selection_rules` (built-ins: :data:`~graspbench.vocabulary.SELECTIONS`).
         m_a_start: Arm metric at the start pose, ``(N,)``.
         m_a_goal: Arm metric at the goal (guess), ``(N,)``; zeros allowed (the grasp ranks low).
         m_g: Grasp metric, ``(N,)`` [m].

@@ -7,8 +7,6 @@ single transform ``(4, 4)`` or a stack ``(..., 4, 4)`` where noted.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import numpy.typing as npt
 
@@ -127,32 +125,3 @@ def validate_T(T: npt.ArrayLike, name: str = "pose") -> np.ndarray:
             f"last row off by {last:.2e}; tolerance {RIGID_TOL:g})"
         )
     return T
-
-
-def rotation_angle(R_a: npt.ArrayLike, R_b: npt.ArrayLike) -> np.ndarray:
-    """Angle [rad] of the relative rotation ``R_a^T R_b`` (broadcasts over leading axes)."""
-    R = np.swapaxes(np.asarray(R_a, dtype=float), -1, -2) @ np.asarray(R_b, dtype=float)
-    c = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
-    return np.arccos(np.clip(c, -1.0, 1.0))
-
-
-@dataclass(frozen=True)
-class Pose:
-    """A rigid pose as position [m] and unit quaternion (wxyz), for records and configs."""
-
-    pos: tuple[float, float, float]
-    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
-
-    @staticmethod
-    def from_T(T: npt.ArrayLike) -> Pose:
-        """Pose of a 4x4 rigid transform."""
-        T = validate_T(T)
-        p = T[:3, 3]
-        q = R_to_quat(T[:3, :3])
-        return Pose(
-            (float(p[0]), float(p[1]), float(p[2])), (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
-        )
-
-    def T(self) -> np.ndarray:
-        """The 4x4 homogeneous transform."""
-        return make_T(quat_to_R(self.quat), self.pos)

@@ -27,8 +27,8 @@ from graspbench import spatial
 from graspbench.grasps import generate_grasps
 from graspbench.robot.arm import load_arm
 from graspbench.robot.ik_srs import psi_grid
+from graspbench.world.catalog import load_object
 from graspbench.world.collision import CollisionChecker
-from graspbench.world.objects import load_object
 from graspbench.world.scene import World, WorldSpec
 
 OBJECT = "master_chef_can"

@@ -32,8 +32,8 @@ from graspbench.metric_arm import arm_metric
 from graspbench.robot.arm import Arm, load_arm
 from graspbench.robot.ik_numeric import NumericIK
 from graspbench.robot.ik_srs import psi_grid
+from graspbench.world.catalog import load_object
 from graspbench.world.collision import CollisionChecker
-from graspbench.world.objects import load_object
 from graspbench.world.scene import World, WorldSpec
 
 PSI_STEP = np.deg2rad(5.0)

@@ -52,7 +52,7 @@ def paper_plan_times() -> pd.DataFrame:
 
 
 def keys(n: int, first: int = 0) -> list:  # list[TrialKey]
-    from graspbench.experiment.runner import TrialKey
+    from graspbench.experiment.key import TrialKey
 
     out = []
     for i in range(n):
@@ -61,7 +61,7 @@ def keys(n: int, first: int = 0) -> list:  # list[TrialKey]
         out.append(TrialKey("pick_place", "on_table", obj, None, t, 0))
     for i in range(n):
         t = first + i
-        out.append(TrialKey("pour", "", POURED, POUR_RECEIVERS[i % len(POUR_RECEIVERS)], t, 0))
+        out.append(TrialKey("pour", "pour", POURED, POUR_RECEIVERS[i % len(POUR_RECEIVERS)], t, 0))
     return out
 
 

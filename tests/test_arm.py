@@ -7,6 +7,9 @@ solution goes through the compiled MJCF (mounting, link lengths, tool site) and 
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import mujoco
 import numpy as np
 import pytest
@@ -15,19 +18,14 @@ from graspbench import spatial
 from graspbench.errors import ConfigError, InvalidPoseError, UnknownNameError
 from graspbench.grasps import generate_grasps
 from graspbench.metric_arm import arm_metric
-from graspbench.robot.arm import Arm, load_arm
+from graspbench.robot.arm import DEFAULT_MOUNT_POS, DEFAULT_MOUNT_RPY, Arm, load_arm, mount_pose
 from graspbench.robot.ik_numeric import NumericIK
 from graspbench.robot.ik_srs import N_CONFIGS, arm_angle, psi_grid, srs_ik, within_limits, wrap_angle
+from graspbench.world.catalog import load_object
 from graspbench.world.collision import CollisionChecker
-from graspbench.world.objects import load_object
-from graspbench.world.scene import World, WorldSpec
+from graspbench.world.scene import SceneConfig, World, WorldSpec
 
 STEP = np.deg2rad(5.0)
-
-
-@pytest.fixture(scope="module")
-def arm() -> Arm:
-    return load_arm("lwa4")
 
 
 def random_q(arm: Arm, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -64,13 +62,48 @@ def nearest_grid(psi: np.ndarray, grid: np.ndarray) -> tuple[np.ndarray, np.ndar
     return k, dist[np.arange(len(k)), k]
 
 
+def site_pose(model: mujoco.MjModel, q: np.ndarray, site: str = "grasp_site") -> np.ndarray:
+    """World pose (4, 4) of a site at arm configuration ``q`` by mj_kinematics on a fresh MjData."""
+    d = mujoco.MjData(model)
+    d.qpos[:7] = q
+    mujoco.mj_kinematics(model, d)
+    sid = model.site(site).id
+    return spatial.make_T(d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid])
+
+
 def test_mounted_model_matches_the_scene(arm: Arm) -> None:
+    """The arm and the scene built on the same mounted robot agree bit for bit."""
     world = World(WorldSpec(object="master_chef_can"))
-    np.testing.assert_allclose(arm.T_world_base, world.T_world_base, atol=1e-12)
-    np.testing.assert_allclose(arm.joint_limits, world.joint_limits)
+    np.testing.assert_array_equal(arm.T_world_base, world.T_world_base)
+    np.testing.assert_array_equal(arm.shoulder_point, world.shoulder_point)
+    np.testing.assert_array_equal(arm.joint_limits, world.joint_limits)
+    np.testing.assert_allclose(arm.T_world_base, mount_pose(DEFAULT_MOUNT_POS, DEFAULT_MOUNT_RPY), atol=1e-12)
     q = np.array([0.3, -0.8, 1.1, 1.2, -0.4, 0.9, 2.0])
-    np.testing.assert_allclose(arm.fk(q), world.fk(q), atol=1e-12)
+    for site in ("grasp_site", "attachment_site"):
+        np.testing.assert_allclose(arm.fk(q, site), site_pose(world.model, q, site), atol=1e-12)
     np.testing.assert_allclose(arm.fk(q), arm.fk_analytic(q), atol=1e-12)
+
+
+def test_another_mount_moves_arm_and_scene_together() -> None:
+    """A scene with its arm mounted elsewhere and ``load_arm`` given that mount agree; the shoulder
+    lies 0.240 m (link 1 + link 2 of the URDF chain) up the base z axis."""
+    sc = SceneConfig(mount_pos=(0.05, -0.2, 0.9), mount_rpy=(-np.pi / 2, 0.0, 2.8))
+    world = World(WorldSpec(object="master_chef_can", scene=sc))
+    moved = load_arm("lwa4", sc.T_world_base)
+    np.testing.assert_array_equal(moved.T_world_base, world.T_world_base)
+    np.testing.assert_array_equal(moved.shoulder_point, world.shoulder_point)
+    up = sc.T_world_base[:3, :3] @ [0.0, 0.0, 0.240]
+    np.testing.assert_allclose(moved.shoulder_point, up + sc.mount_pos, atol=1e-15)
+    q = np.array([-0.5, 0.7, 0.2, -1.3, 0.6, -0.4, 1.0])
+    np.testing.assert_allclose(moved.fk(q), site_pose(world.model, q), atol=1e-12)
+    with pytest.raises(InvalidPoseError):
+        load_arm("lwa4", np.full((4, 4), np.nan))
+
+
+def test_robot_package_does_not_import_the_world() -> None:
+    code = "import sys, graspbench.robot.arm, graspbench.robot.ik_numeric; print(sorted(sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert "graspbench.world" not in out and "graspbench.robot.arm" in out
 
 
 def test_round_trip_through_mujoco_fk_10k_poses(arm: Arm) -> None:
@@ -196,12 +229,11 @@ def test_bad_inputs(arm: Arm) -> None:
     assert not arm.ik_batch(far, psi_grid(STEP)).ok.any()
 
 
-def test_figure3_side_grasp_beats_top_grasp() -> None:
+def test_figure3_side_grasp_beats_top_grasp(arm: Arm) -> None:
     """Paper, figure 3: for an upright master chef can on the table, the best side grasp has more
     collision-free IK solutions (m_a, 5 deg arm-angle grid) than the best top grasp (87 vs 32 there;
     534 vs 420 here, of 576 candidates per grasp).
     """
-    arm = load_arm()
     world = World(WorldSpec(object="master_chef_can"))
     sc = world.spec.scene
     T_world_object = spatial.make_T(np.eye(3), [0.55, -0.35, sc.table_top_z + sc.clearance])

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+import re
+import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -61,11 +63,6 @@ def _urdf_T_base_flange(q: np.ndarray) -> np.ndarray:
         T_joint[:, 3, 3] = 1.0
         T = T @ T_fixed @ T_joint
     return T @ make_T(np.eye(3), [0.0, 0.0, D_FLANGE])
-
-
-@pytest.fixture(scope="module")
-def model() -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_path(str(lwa4_dir() / "lwa4.xml"))
 
 
 def _site_T(data: mujoco.MjData, name: str) -> np.ndarray:
@@ -249,12 +246,33 @@ def test_random_self_contacts_are_real_foldings(model: mujoco.MjModel) -> None:
 
 
 def test_attaching_keeps_exclusions_and_actuators() -> None:
+    """Attached into a new scene, the robot keeps its exclusions, actuators and keyframe. Attach does
+    not carry the child's ``<option>`` over: a parent that sets the same integrator and timestep
+    compiles without MuJoCo's attach-conflict warning (which would also write MUJOCO_LOG.TXT)."""
     child = mujoco.MjSpec.from_file(str(lwa4_dir() / "lwa4.xml"))
     parent = mujoco.MjSpec()
+    parent.option.integrator = child.option.integrator
+    parent.option.timestep = child.option.timestep
     frame = parent.worldbody.add_frame(pos=[0.0, -0.10, 1.02])
     frame.attach_body(child.body("base"), "right/", "")
-    with pytest.warns(UserWarning):  # the child's <option> is not carried over (documented)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         m = parent.compile()
+    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST and m.opt.timestep == 0.002
     reference = mujoco.MjModel.from_xml_path(str(lwa4_dir() / "lwa4.xml"))
     assert m.nexclude == reference.nexclude > 0
     assert m.nu == reference.nu and m.key("right/home").qpos.shape == (13,)
+
+
+def test_readme_states_one_minimum_mujoco_version_and_a_licence() -> None:
+    """The model README names one minimum MuJoCo version, the one pyproject.toml requires, which the
+    installed MuJoCo meets, and states the model's licence."""
+    readme = (lwa4_dir() / "README.md").read_text(encoding="utf-8")
+    found = set(re.findall(r"[Mm]inimum MuJoCo version:?\**:?\s*([0-9][0-9.x]*)", readme))
+    assert len(found) == 1, found
+    (minimum,) = found
+    pyproject = (Path(__file__).resolve().parents[1] / "pyproject.toml").read_text(encoding="utf-8")
+    assert f'"mujoco>={minimum}"' in pyproject
+    installed = tuple(int(x) for x in mujoco.__version__.split(".")[:2])
+    assert installed >= tuple(int(x) for x in minimum.split(".")[:2])
+    assert "**Licence**" in readme and "Apache License 2.0" in readme

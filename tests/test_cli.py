@@ -6,11 +6,15 @@ tests that read them. Everything runs in a temporary working folder.
 
 from __future__ import annotations
 
+import math
 import os
-import struct
+import re
+import shlex
+import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import pytest
@@ -18,6 +22,7 @@ import pytest
 from graspbench.experiment.store import RecordStore
 
 BIN = Path(sys.executable).parent
+REPO = Path(__file__).resolve().parents[1]
 TIMING_COLUMNS = ["plan_time_s", "rank_time_s", "segment_times_s"]
 SMOKE = ["+experiment=smoke", "trials=2"]
 # OMPL's path simplifier stops on a wall-clock budget, so its output depends on machine load; without it
@@ -129,77 +134,348 @@ def test_report_rebuilds_tables_from_records(root, serial_run):
     assert (out / "report.md").is_file()
 
 
-def test_report_without_records_fails_in_one_line(root):
-    empty = root / "empty_run"
-    empty.mkdir()
-    proc = _run("graspbench-report", str(empty), "--out", str(root / "empty_rep"), cwd=root)
-    assert proc.returncode != 0
-    _assert_one_line_error(proc, "no records")
-
-
-def test_render_writes_a_png(root):
-    out = root / "scene.png"
-    proc = _run("graspbench-render", "--out", str(out), cwd=root)
-    _ok(proc)
-    data = out.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    width, height = struct.unpack(">II", data[16:24])  # the IHDR chunk comes first
-    assert width >= 64 and height >= 64
-
-
 # ---------------------------------------------------------------------------------------- bad input
 def _assert_one_line_error(proc: subprocess.CompletedProcess[str], needle: str) -> None:
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
-    assert lines, f"nothing on stderr; stdout:\n{proc.stdout}"
-    assert "Traceback" not in proc.stderr, proc.stderr
-    assert lines[-1].startswith("graspbench: error:"), proc.stderr
-    assert needle in lines[-1], lines[-1]
+    assert len(lines) == 1, f"expected one line on stderr, got:\n{proc.stderr}"
+    assert lines[0].startswith("graspbench: error:"), proc.stderr
+    assert needle in lines[0], lines[0]
+
+
+def _assert_refused(proc: subprocess.CompletedProcess[str], needle: str, cwd: Path) -> None:
+    """Exit 2, one line naming ``needle``, and nothing created in the working folder."""
+    assert proc.returncode == 2, f"exit {proc.returncode}\n{proc.stderr}"
+    _assert_one_line_error(proc, needle)
+    assert not proc.stdout.strip(), proc.stdout
+    assert sorted(p.name for p in cwd.iterdir()) == [], "the refused command created files"
+
+
+SWEEP = ["--multirun", "+experiment=smoke"]
+
+
+def _main_in_process(args: list[str], cwd: Path, monkeypatch, capsys) -> subprocess.CompletedProcess[str]:
+    """``graspbench ARGS`` run by calling :func:`graspbench.cli.main` in this process (cheaper)."""
+    from graspbench.cli import main
+
+    monkeypatch.chdir(cwd)
+    monkeypatch.setattr(sys, "argv", ["graspbench", *args])
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:
+        main()
+    out, err = capsys.readouterr()
+    code = exit_.value.code
+    return subprocess.CompletedProcess(["graspbench", *args], code if isinstance(code, int) else 1, out, err)
 
 
 @pytest.mark.parametrize(
-    ("overrides", "needle"),
+    ("args", "needle"),
     [
-        (["trials=0"], "trials"),
-        (["studies=[{task:pick_place,variant:on_table,objects:[teapot],receivers:[]}]"], "master_chef_can"),
-        (["foo=1"], "foo"),
-        (["trials=abc"], "trials"),
+        (["+experiment=smoke", "trials=0"], "trials must be a positive integer"),
+        (
+            ["studies=[{task:pick_place,variant:on_table,objects:[teapot],receivers:[]}]"],
+            "master_chef_can",
+        ),
+        (["+experiment=smoke", "trials=abc"], "trials"),
         (["+experiment=nope"], "paper_pour"),
+        # an unknown key, with and without Hydra's '+' (its own hint for a new key): one line, named
+        (["+experiment=smoke", "foo=1"], "unknown key foo; top-level keys:"),
+        (["+experiment=smoke", "+foo=1"], "unknown key foo; '+' adds a config group"),
+        (["+experiment=smoke", "+planner.time_limt_s=0.5"], "did you mean planner.time_limit_s?"),
+        (["+experiment=smoke", "planner.time_limt_s=0.5"], "keys of planner: "),
+        # hydra.* overrides go to Hydra, and the rest is still checked
+        (["hydra.job.chdir=false", "+experiment=smoke", "trials=0"], "trials must be a positive integer"),
+        (["+experiment=smoke", "hydra.run.dir=runs/x", "planner=nope"], "Could not find 'planner/nope'"),
+        # every job of a sweep is checked before the first runs
+        ([*SWEEP, "planner=rrt,nope"], "sweep job #1 (+experiment=smoke planner=nope)"),
+        ([*SWEEP, "trials=1,0"], "sweep job #1 (+experiment=smoke trials=0): trials must be"),
+        ([*SWEEP, "+foo=1,2"], "sweep job #0 (+experiment=smoke +foo=1): unknown key foo"),
+        (
+            [*SWEEP, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=0,-1"],
+            "sweep job #1 (+experiment=smoke hydra/launcher=joblib hydra.launcher.n_jobs=2 seed=-1)",
+        ),
+        ([*SWEEP, "hydra.launcher.n_jobs=2"], "n_jobs"),  # no joblib launcher chosen
+        ([*SWEEP, "seed=interval(0,1)"], "the basic sweeper expands lists"),
+        ([*SWEEP, "output.run_dir=runs/same", "seed=0,1"], "sweep jobs #0 and #1 would share the run folder"),
+        (["hydra.mode=MULTIRUN", "+experiment=smoke", "planner=nope,rrt"], "sweep job #0"),
+        (["+experiment=smoke", "~trials"], "key trials is missing (removed with ~trials?)"),
+        (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
     ],
-    ids=["trials0", "unknown_object", "unknown_key", "wrong_type", "unknown_experiment"],
+    ids=[
+        "trials0",
+        "unknown_object",
+        "wrong_type",
+        "unknown_experiment",
+        "unknown_key",
+        "plus_unknown_key",
+        "plus_misspelt_key",
+        "misspelt_key",
+        "hydra_override_then_bad_value",
+        "hydra_override_then_bad_group",
+        "sweep_bad_second_job",
+        "sweep_bad_value",
+        "sweep_plus_key",
+        "sweep_joblib_bad_seed",
+        "sweep_bad_hydra_key",
+        "sweep_not_expandable",
+        "sweep_shared_folder",
+        "multirun_by_config",
+        "deleted_key",
+        "unknown_flag",
+    ],
 )
-def test_bad_input_fails_in_one_line_and_records_nothing(tmp_path, overrides, needle):
-    run_dir = tmp_path / "run"
-    args = ["+experiment=smoke", *overrides] if "+experiment=nope" not in overrides else overrides
-    outputs = [f"output.run_dir={run_dir}", f"output.report_dir={tmp_path / 'rep'}"]
-    proc = _run("graspbench", *args, *outputs, cwd=tmp_path)
-    assert proc.returncode == 2, proc.stderr
-    _assert_one_line_error(proc, needle)
-    assert not list(tmp_path.rglob("records.jsonl"))
+def test_bad_input_fails_in_one_line_and_creates_nothing(tmp_path, monkeypatch, capsys, args, needle) -> None:
+    _assert_refused(_main_in_process(args, tmp_path, monkeypatch, capsys), needle, tmp_path)
 
 
-def test_unwritable_run_folder_fails_in_one_line(tmp_path):
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["+experiment=smoke", "+foo=1"], "unknown key foo"),
+        ([*SWEEP, "planner=rrt,nope"], "sweep job #1 (+experiment=smoke planner=nope)"),
+    ],
+    ids=["plus_unknown_key", "sweep_bad_second_job"],
+)
+def test_bad_input_of_the_console_script(tmp_path: Path, args: list[str], needle: str) -> None:
+    """The same contract through the installed ``graspbench`` script, in a process of its own."""
+    _assert_refused(_run("graspbench", *args, cwd=tmp_path), needle, tmp_path)
+
+
+def _blocked(tmp_path: Path) -> Path:
+    """A path below a file: it cannot be created (whoever runs the test, root included)."""
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    run_dir = blocker / "run"
-    outputs = [f"output.run_dir={run_dir}", f"output.report_dir={tmp_path / 'rep'}"]
-    proc = _run("graspbench", *SMOKE, *outputs, cwd=tmp_path)  # Hydra's own folder defaults to the run folder
-    assert proc.returncode != 0
-    _assert_one_line_error(proc, str(run_dir))
-    assert not list(tmp_path.rglob("records.jsonl"))
+    return blocker / "sub"
 
 
-def test_unwritable_report_folder_fails_before_any_trial(tmp_path):
-    blocker = tmp_path / "a_file"
-    blocker.write_text("not a folder")
-    run_dir, report_dir = tmp_path / "run", blocker / "rep"
-    proc = _run(
-        "graspbench",
-        *SMOKE,
-        f"output.run_dir={run_dir}",
-        f"output.report_dir={report_dir}",
-        f"hydra.run.dir={tmp_path / 'hydra'}",
-        cwd=tmp_path,
+def _only_blocker(cwd: Path) -> None:
+    assert sorted(p.name for p in cwd.iterdir()) == ["a_file"], "the refused command created files"
+
+
+def test_unwritable_run_folder_fails_in_one_line(tmp_path: Path) -> None:
+    run_dir = _blocked(tmp_path)
+    proc = _run("graspbench", *SMOKE, f"output.run_dir={run_dir}", cwd=tmp_path)
+    assert proc.returncode == 2
+    _assert_one_line_error(proc, f"run folder {run_dir} is not writable: {run_dir.parent} is not a folder")
+    _only_blocker(tmp_path)
+
+
+@pytest.mark.parametrize("hydra_dir", [False, True], ids=["default", "hydra_run_dir_elsewhere"])
+def test_unwritable_report_folder_creates_no_run_folder(tmp_path: Path, hydra_dir: bool) -> None:
+    report_dir = _blocked(tmp_path)
+    extra = [f"hydra.run.dir={tmp_path / 'hydra'}"] if hydra_dir else []
+    proc = _run("graspbench", *SMOKE, f"output.report_dir={report_dir}", *extra, cwd=tmp_path)
+    assert proc.returncode == 2
+    _assert_one_line_error(proc, f"report folder {report_dir} is not writable")
+    _only_blocker(tmp_path)  # neither runs/smoke nor Hydra's folder
+
+
+def test_unwritable_sweep_folder_fails_before_the_first_job(tmp_path: Path) -> None:
+    sweep_dir = _blocked(tmp_path)
+    proc = _run("graspbench", *SWEEP, "trials=1", f"hydra.sweep.dir={sweep_dir}", "seed=0,1", cwd=tmp_path)
+    assert proc.returncode == 2
+    _assert_one_line_error(proc, "sweep job #0")
+    _only_blocker(tmp_path)
+
+
+def test_run_folder_of_another_study_is_refused_before_anything_runs(tmp_path: Path) -> None:
+    run_dir = tmp_path / "runs" / "smoke"
+    RecordStore(run_dir, settings={"another": "study"}).close()
+    before = sorted(p.name for p in run_dir.iterdir())
+    proc = _run("graspbench", *SMOKE, cwd=tmp_path)
+    assert proc.returncode == 2
+    _assert_one_line_error(proc, "run folder runs/smoke holds the records of a different study")
+    assert "--resume" not in proc.stderr
+    assert sorted(p.name for p in run_dir.iterdir()) == before  # no Hydra folder, no report
+    assert not (tmp_path / "results").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--help"], "== Configuration groups =="),
+        (["--cfg", "job", "+experiment=smoke"], "name: smoke"),
+        (["--info", "searchpath"], "file://"),
+    ],
+    ids=["help", "cfg", "info"],
+)
+def test_display_flags_still_work_and_create_nothing(tmp_path: Path, args: list[str], needle: str) -> None:
+    proc = _run("graspbench", *args, cwd=tmp_path)
+    _ok(proc)
+    assert needle in proc.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def _compose(*overrides: str):
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from graspbench.config import register_schema
+    from graspbench.paths import configs_dir
+
+    register_schema()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(configs_dir()), version_base="1.3"):
+            return compose("config", overrides=list(overrides))
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def test_run_from_config_refuses_an_added_key_too(tmp_path: Path, capsys) -> None:
+    """Called without the pre-check (as a library), a config with an added key is still refused."""
+    from graspbench.cli import run_from_config
+
+    cfg = _compose(
+        *SMOKE, "+foo=1", f"output.run_dir={tmp_path / 'run'}", f"output.report_dir={tmp_path / 'rep'}"
     )
-    assert proc.returncode != 0
-    _assert_one_line_error(proc, "report folder")
-    assert not (run_dir / "records.jsonl").exists()
+    assert run_from_config(cfg) == 2
+    _assert_one_line_error(subprocess.CompletedProcess([], 2, "", capsys.readouterr().err), "unknown key foo")
+    assert sorted(tmp_path.iterdir()) == []
+
+
+def test_sweep_jobs_with_unfinished_trials_are_found(tmp_path: Path) -> None:
+    from graspbench.cli import _Job, _unfinished
+    from graspbench.experiment.store import KEY_COLUMNS
+
+    key = ("pick_place", "on_table", "mug", None, 0, 0)
+    rows: dict[str, list[dict[str, Any]]] = {
+        "good": [{"selection": "start", "success": True}],
+        "bad": [{"selection": None, "success": False, "failure_reason": "error", "error": "E: x"}],
+    }
+    for name, r in rows.items():
+        store = RecordStore(tmp_path / name, settings={"study": 1})
+        store.append(dict(zip(KEY_COLUMNS, key, strict=True)), r)
+        store.close()
+    (tmp_path / "empty").mkdir()
+    jobs = [_Job(tmp_path / n, frozenset({key})) for n in ("good", "bad", "empty", "elsewhere")]
+    assert _unfinished(jobs) == [tmp_path / "bad", tmp_path / "empty"]  # a folder not here is not judged
+
+
+# ---------------------------------------------------------------------------- trials that raise
+def test_trials_that_raise_exit_1_with_a_summary_and_are_retried(tmp_path, monkeypatch, capsys) -> None:
+    """Mixed outcomes exit 1 with one summary line; after the cause is gone, a rerun retries exactly them."""
+    import graspbench.experiment.trial as trial_module
+    from graspbench.cli import run_from_config
+
+    cfg = _compose(
+        *SMOKE,
+        "executor=serial",
+        f"output.run_dir={tmp_path / 'run'}",
+        f"output.report_dir={tmp_path / 'rep'}",
+    )
+    real = trial_module.run_trial
+
+    def flaky(settings, key):
+        if key.trial == 1:
+            raise RuntimeError("flaky on trial 1")
+        return real(settings, key)
+
+    monkeypatch.setattr(trial_module, "run_trial", flaky)
+    assert run_from_config(cfg.copy()) == 1
+    out, err = capsys.readouterr()
+    assert "4 trials run, 0 resumed, 2 errors" in out
+    _assert_one_line_error(
+        subprocess.CompletedProcess([], 1, out, err),
+        "2 of 4 trials raised an error (first: RuntimeError: flaky on trial 1)",
+    )
+    assert "rerun the same command to retry them" in err
+    monkeypatch.setattr(trial_module, "run_trial", real)
+    assert run_from_config(cfg.copy()) == 0
+    out, err = capsys.readouterr()
+    assert "2 trials run (2 retried after an error), 2 resumed, 0 errors" in out and not err.strip()
+    frame = _frame(tmp_path / "run")
+    assert len(frame) == N_ROWS and frame["selection"].notna().all()
+    assert frame["error"].fillna("").eq("").all()
+
+
+# ------------------------------------------------------------------------- the README's commands
+README = Path(__file__).resolve().parents[1] / "README.md"
+README_SECTIONS = ("## Running studies", "### Sweeps and clusters")
+# Smoke size: one trial per condition, one object, no progress bar (the README's commands stay as written).
+SMOKE_SIZE = ["trials=1", "output.progress=false"]
+SMOKE_OBJECT = "object=pringles"  # in every study of the shipped experiments
+
+
+def readme_commands() -> list[list[str]]:
+    """The commands of the README's bash blocks in "Running studies" and "Sweeps and clusters"."""
+    text = README.read_text()
+    start = text.index(README_SECTIONS[0])
+    end = text.index("\n## ", start + 1)
+    commands = []
+    for block in re.findall(r"```bash\n(.*?)```", text[start:end], flags=re.S):
+        for line in block.splitlines():
+            words = shlex.split(line, comments=True)
+            if words and words[0].startswith(".venv/bin/"):
+                commands.append(words)
+    return commands
+
+
+def _is_ray(words: list[str]) -> bool:
+    return any(w.startswith("executor=ray") for w in words)
+
+
+def _needs_cluster(words: list[str]) -> bool:
+    return any(w.startswith("executor.address=") and w != "executor.address=null" for w in words)
+
+
+@pytest.fixture(scope="module")
+def readme_cwd(tmp_path_factory) -> Path:
+    """One working folder for every README command, in README order (the report reads an earlier run)."""
+    return tmp_path_factory.mktemp("readme")
+
+
+def test_readme_lists_the_commands() -> None:
+    commands = readme_commands()
+    names = [Path(c[0]).name for c in commands]
+    assert names.count("graspbench") >= 8 and "graspbench-report" in names
+    assert sum("--multirun" in c for c in commands) >= 2 and sum(_is_ray(c) for c in commands) >= 1
+
+
+@pytest.mark.parametrize(
+    "words",
+    [w for w in readme_commands() if not _needs_cluster(w[1:])],
+    ids=lambda words: " ".join(words[1:]) or "(default)",
+)
+def test_readme_command_runs(readme_cwd: Path, words: list[str]) -> None:
+    name, args = Path(words[0]).name, words[1:]
+    if name == "graspbench":
+        args = [*args, *SMOKE_SIZE] + ([] if any(a.startswith("object=") for a in args) else [SMOKE_OBJECT])
+    elif name == "graspbench-report":
+        src = Path(args[0])  # a folder named in the README: made by an earlier command, or committed
+        if not (readme_cwd / src / "records.jsonl").is_file() and (REPO / src / "records.parquet").is_file():
+            (readme_cwd / src).mkdir(parents=True, exist_ok=True)
+            shutil.copy(REPO / src / "records.parquet", readme_cwd / src / "records.parquet")
+    cwd = readme_cwd
+    if name == "graspbench" and _is_ray(args):
+        cwd = readme_cwd / "ray"  # a folder of its own: the trials run on Ray instead of resuming
+        cwd.mkdir(exist_ok=True)
+    before = set(readme_cwd.glob("runs/multirun/*/*"))
+    proc = _run(name, *args, cwd=cwd)
+    _ok(proc)
+    if cwd != readme_cwd:
+        assert " 0 trials run" not in proc.stdout, proc.stdout
+        local = readme_cwd / "runs" / "paper"  # the same study, run earlier by the default executor
+        if (local / "records.jsonl").is_file():
+            ray, default = _frame(cwd / "runs" / "paper"), _frame(local)
+            pd.testing.assert_frame_equal(
+                ray.drop(columns=TIMING_COLUMNS), default.drop(columns=TIMING_COLUMNS)
+            )
+    if name == "graspbench" and "--multirun" in args:
+        jobs = sorted(p for p in set(readme_cwd.glob("runs/multirun/*/*")) - before if p.is_dir())
+        n_jobs = math.prod(len(a.split(",")) for a in args if "=" in a and "," in a.split("=", 1)[1])
+        assert len(jobs) == n_jobs, f"one folder per job expected: {jobs}"
+        for job in jobs:  # each job its own run folder and report folder
+            assert (job / "records.jsonl").stat().st_size > 0 and (job / "report" / "report.md").is_file()
+
+
+def test_readme_cluster_command_is_prechecked() -> None:
+    """The command that joins a running Ray cluster composes and validates (nothing else can run here)."""
+    from graspbench.cli import precheck
+    from graspbench.config import register_schema
+
+    register_schema()
+    cluster = [c for c in readme_commands() if _needs_cluster(c)]
+    assert cluster
+    for words in cluster:
+        jobs = precheck([*words[1:], *SMOKE_SIZE, SMOKE_OBJECT])
+        assert len(jobs) == 1 and jobs[0].run_dir.name == "paper"

@@ -15,7 +15,7 @@ import pytest
 from graspbench import spatial
 from graspbench.grasps import Grasp, generate_grasps
 from graspbench.metric_arm import arm_metric
-from graspbench.robot.arm import Arm, load_arm
+from graspbench.robot.arm import Arm
 from graspbench.robot.hand import hand_qpos_for_aperture
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.world.collision import CollisionChecker
@@ -24,11 +24,6 @@ from graspbench.world.scene import SceneConfig, World, WorldSpec
 SC = SceneConfig()
 T_START = spatial.make_T(np.eye(3), [0.55, -0.35, SC.table_top_z + SC.clearance])
 N_DEEP = 120  # configurations per deep-overlap case
-
-
-@pytest.fixture(scope="module")
-def arm() -> Arm:
-    return load_arm("lwa4")
 
 
 def random_free(world: World, n: int, seed: int) -> np.ndarray:
@@ -218,7 +213,7 @@ def test_held_object_hits_the_table_when_lowered(arm: Arm) -> None:
         sols = arm.ik(T_obj @ g.T_object_hand)
         assert len(sols)
         q = sols[np.argmin(np.linalg.norm(sols - q, axis=1))]
-        np.testing.assert_allclose(world.fk(q), T_obj @ g.T_object_hand, atol=1e-9)
+        np.testing.assert_allclose(arm.fk(q), T_obj @ g.T_object_hand, atol=1e-9)
         above = bool(bottom_above_top > 0)
         assert checker.is_free(q) == above
         assert checker.free_mask(q[None])[0] == above

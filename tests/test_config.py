@@ -16,8 +16,12 @@ from omegaconf import DictConfig, OmegaConf
 
 from graspbench.config import register_schema, study_from_config
 from graspbench.errors import ConfigError, GraspbenchError, UnknownNameError
+from graspbench.experiment.settings import StudySettings
+from graspbench.metric import MetricConfig
 from graspbench.paths import configs_dir
-from graspbench.world.objects import list_objects
+from graspbench.planning.config import PlannerConfig
+from graspbench.vocabulary import SELECTIONS as VOCABULARY_SELECTIONS
+from graspbench.world.catalog import list_objects, objects_with_role
 
 GROUPS = ("robot", "scene", "task", "planner", "metric", "executor", "object", "experiment")
 PICK_PLACE_OBJECTS = ("master_chef_can", "green_plushie", "pringles", "soft_scrub", "sun_maid", "yellow_cone")
@@ -51,6 +55,8 @@ def _options(group: str) -> list[str]:
 def _assert_contains(composed: dict, written: dict, where: str) -> None:
     """Every value the option file writes is in the composed group (the schema may add defaults)."""
     for key, value in written.items():
+        if key == "defaults":  # the option's own defaults list (e.g. planner/rrt.yaml extends rrtconnect)
+            continue
         assert key in composed, f"{where}.{key} missing"
         if isinstance(value, dict):
             _assert_contains(composed[key], value, f"{where}.{key}")
@@ -295,3 +301,176 @@ def test_every_validation_error_is_a_graspbench_error():
     for override in ("trials=0", "robot.name=ur5", "task.pour.n_guesses=0", "executor.kind=slurm"):
         with pytest.raises(GraspbenchError):
             study_from_config(_compose("+experiment=smoke", override))
+
+
+# ------------------------------------------------------------------------------ defaults typed once
+def test_the_schema_defaults_are_the_settings_defaults():
+    """A config that sets nothing gives the settings dataclasses' defaults."""
+    cfg = _compose("metric.psi_step_deg=10.0")  # the value the metric group sets, as an override
+    study = study_from_config(cfg)
+    assert study.settings == StudySettings(object_dirs=())
+    from graspbench.config import app_schema
+
+    schema = OmegaConf.structured(app_schema())
+    assert schema.metric.psi_step_deg == MetricConfig().psi_step_deg
+    assert schema.metric.exist_psi_step_deg == MetricConfig().exist_psi_step_deg
+    assert list(schema.robot.ready_pos) == list(StudySettings().ready_pos)
+    assert tuple(schema.selections) == VOCABULARY_SELECTIONS
+    assert schema.task.pick_place.min_separation == StudySettings().pick_place.region.min_separation
+    assert schema.task.pour.edge_margin == StudySettings().pour.region.edge_margin
+    assert schema.planner.name == PlannerConfig().name
+
+
+@pytest.mark.parametrize("option", ["rrt", "rrtstar"])
+def test_planner_options_extend_rrtconnect_with_what_differs(option):
+    base = OmegaConf.to_container(_compose("planner=rrtconnect").planner)
+    other = OmegaConf.to_container(_compose(f"planner={option}").planner)
+    written = yaml.safe_load((configs_dir() / "planner" / f"{option}.yaml").read_text())
+    assert written["defaults"] == ["rrtconnect", "_self_"]
+    assert isinstance(base, dict) and isinstance(other, dict)
+    assert set(base) == set(other)
+    differs = {k for k in base if base[k] != other[k]}
+    assert differs == {k for k in written if k != "defaults"} and "name" in differs
+
+
+@pytest.mark.parametrize("knob", ["task.pick_place.variant=on_box", "task.pour.receiver=red_bowl"])
+def test_the_knobs_that_did_nothing_are_gone(knob):
+    with pytest.raises(HydraException, match=knob.split("=")[0].split(".")[-1]):
+        _compose(knob)
+
+
+# ------------------------------------------------------------------------- every object, every role
+def _object_yaml(folder: Path, name: str, **changes) -> Path:
+    """An object file in ``folder``: the pringles can under ``name``, with some keys changed."""
+    data = yaml.safe_load((configs_dir() / "object" / "pringles.yaml").read_text())
+    data.update(name=name, **changes)
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump({k: v for k, v in data.items() if v is not None}))
+    return path
+
+
+def _study(*studies: dict, dirs: list[str] | None = None, trials: int = 2) -> DictConfig:
+    overrides = [f"trials={trials}", "studies=" + _flow(list(studies))]
+    if dirs is not None:
+        overrides.append("object_dirs=" + _flow(dirs))
+    return _compose(*overrides)
+
+
+def _flow(value) -> str:
+    return yaml.safe_dump(value, default_flow_style=True, width=10_000).strip()
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"size": {"diameter": float("nan"), "height": 0.25}}, "size"),
+        ({"mass": -0.2}, "mass"),
+        ({"shape": "blob"}, "shape"),
+        ({"shape": None}, "shape"),
+    ],
+)
+def test_every_object_of_every_study_is_validated_before_any_trial(tmp_path, changes, needle):
+    bad = _object_yaml(tmp_path, "bad_can", **changes)
+    # The bad object is the last one of the second study: no trial of it would come first.
+    studies = (
+        {"task": "pick_place", "variant": "on_table", "objects": ["pringles"], "receivers": []},
+        {"task": "pick_place", "variant": "on_table", "objects": ["sun_maid", "bad_can"], "receivers": []},
+    )
+    with pytest.raises(ConfigError) as info:
+        study_from_config(_study(*studies, dirs=[str(tmp_path)]))
+    msg = _one_line_error(info.value)
+    assert bad.name in msg and needle in msg
+
+
+def test_an_empty_object_file_in_a_study_is_refused_in_one_line(tmp_path):
+    (tmp_path / "void.yaml").write_text("")
+    study = {"task": "pick_place", "variant": "on_table", "objects": ["void"], "receivers": []}
+    with pytest.raises(ConfigError) as info:
+        study_from_config(_study(study, dirs=[str(tmp_path)]))
+    msg = _one_line_error(info.value)
+    assert "void.yaml" in msg and "empty" in msg
+
+
+def test_a_bad_receiver_file_is_refused_too(tmp_path):
+    _object_yaml(
+        tmp_path, "leaky_bowl", shape="bowl", size={"diameter": 0.16, "height": -0.07}, roles=["receiver"]
+    )
+    study = {**POUR, "objects": ["pringles"], "receivers": ["red_cup", "leaky_bowl"]}
+    with pytest.raises(ConfigError) as info:
+        study_from_config(_study(study, dirs=[str(tmp_path)]))
+    assert "leaky_bowl.yaml" in _one_line_error(info.value)
+
+
+@pytest.mark.parametrize(
+    ("study", "kind", "bad", "role"),
+    [
+        (
+            {**POUR, "objects": ["master_chef_can"], "receivers": ["red_cup"]},
+            "poured",
+            "master_chef_can",
+            "poured",
+        ),
+        ({**POUR, "objects": ["pringles"], "receivers": ["white_cup"]}, "receiver", "white_cup", "receiver"),
+        (
+            {"task": "pick_place", "variant": "on_table", "objects": ["red_plate"]},
+            "pick-and-place",
+            "red_plate",
+            "pick_place",
+        ),
+    ],
+)
+def test_an_object_without_the_study_role_lists_the_objects_with_it(study, kind, bad, role):
+    with pytest.raises(UnknownNameError) as info:
+        study_from_config(_study(study))
+    msg = _one_line_error(info.value)
+    assert kind in msg and repr(bad) in msg
+    assert info.value.valid == objects_with_role(role)
+    for name in objects_with_role(role):
+        assert name in msg
+
+
+def test_a_new_object_with_the_poured_role_is_accepted_for_pouring(tmp_path):
+    _object_yaml(tmp_path, "tea_tin", roles=["poured"])
+    study = {**POUR, "objects": ["tea_tin"], "receivers": ["red_bowl"]}
+    with pytest.raises(UnknownNameError, match="tea_tin"):
+        study_from_config(_study(study))  # not found without its folder
+    parsed = study_from_config(_study(study, dirs=[str(tmp_path)]))
+    assert _conditions(parsed) == {("pour", "pour", "tea_tin", "red_bowl"): 2}
+    assert parsed.settings.object_dirs == (str(tmp_path.resolve()),)
+
+
+def test_object_dirs_are_relative_to_the_working_folder(tmp_path, monkeypatch):
+    (tmp_path / "mine").mkdir()
+    _object_yaml(tmp_path / "mine", "tea_tin", roles=["pick_place"])
+    monkeypatch.chdir(tmp_path)
+    study = {"task": "pick_place", "variant": "on_table", "objects": ["tea_tin"], "receivers": []}
+    parsed = study_from_config(_study(study, dirs=["mine"]))
+    assert parsed.settings.object_dirs == (str((tmp_path / "mine").resolve()),)
+    with pytest.raises(ConfigError, match="object_dirs") as info:
+        study_from_config(_study(study, dirs=["nowhere"]))
+    assert "nowhere" in _one_line_error(info.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [("", "empty"), ("shape: cylinder\nmass: 0.1\n", "name"), ("# nothing but a comment\n", "empty")],
+)
+def test_object_override_with_an_empty_file_or_no_name_is_one_line(tmp_path, text, needle):
+    conf = tmp_path / "configs"
+    shutil.copytree(configs_dir(), conf)
+    (conf / "object" / "broken.yaml").write_text(text)
+    cfg = _compose("object=broken", config_dir=conf)
+    with pytest.raises(ConfigError) as info:
+        study_from_config(cfg)
+    msg = _one_line_error(info.value)
+    assert needle in msg and "object" in msg
+
+
+def test_a_study_with_no_object_or_a_stray_receiver_is_refused():
+    with pytest.raises(ConfigError, match="no object") as info:
+        study_from_config(_study({"task": "pick_place", "variant": "on_table", "objects": []}))
+    _one_line_error(info.value)
+    stray = {"task": "pick_place", "variant": "on_table", "objects": ["pringles"], "receivers": ["red_cup"]}
+    with pytest.raises(ConfigError, match="no receivers") as info:
+        study_from_config(_study(stray))
+    _one_line_error(info.value)

@@ -16,7 +16,7 @@ from graspbench.errors import ConfigError
 from graspbench.grasps import Grasp, GraspConfig, generate_grasps, hand_object_free
 from graspbench.metric import m_g
 from graspbench.robot.hand import APERTURE_RANGE_M, HAND_TIP_SITES, hand_qpos_for_aperture
-from graspbench.world.objects import list_objects, load_object
+from graspbench.world.catalog import list_objects, load_object
 from graspbench.world.scene import World, WorldSpec
 
 PAPER_OBJECTS = [n for n in list_objects() if "receiver" not in load_object(n).roles]

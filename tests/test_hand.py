@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import mujoco
 import numpy as np
 import pytest
@@ -19,11 +21,6 @@ from graspbench.robot.hand import (
 )
 
 APERTURES = np.linspace(*APERTURE_RANGE_M, 15)
-
-
-@pytest.fixture(scope="module")
-def model() -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_path(str(lwa4_dir() / "lwa4.xml"))
 
 
 def _posed(model: mujoco.MjModel, q_hand: np.ndarray, rng: np.random.Generator) -> mujoco.MjData:
@@ -102,8 +99,10 @@ def test_servos_reach_a_preshape(model: mujoco.MjModel) -> None:
 def test_aperture_of_with_prefix_and_unknown_site() -> None:
     child = mujoco.MjSpec.from_file(str(lwa4_dir() / "lwa4.xml"))
     parent = mujoco.MjSpec()
+    parent.option.integrator = child.option.integrator  # no attach conflict, nothing logged
     parent.worldbody.add_frame(pos=[0.3, 0.0, 1.0]).attach_body(child.body("base"), "left/", "")
-    with pytest.warns(UserWarning):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         m = parent.compile()
     d = mujoco.MjData(m)
     d.qpos[7:] = hand_qpos_for_aperture(0.07)

@@ -7,14 +7,9 @@ import pytest
 
 from graspbench import spatial
 from graspbench.errors import ConfigError, InvalidPoseError
-from graspbench.robot.arm import Arm, load_arm
+from graspbench.robot.arm import Arm
 from graspbench.robot.ik_numeric import DEDUP_TOL, NumericIK, dedup, numeric_ik, pose_error
 from graspbench.robot.ik_srs import within_limits
-
-
-@pytest.fixture(scope="module")
-def arm() -> Arm:
-    return load_arm("lwa4")
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ import pytest
 from graspbench import metric
 from graspbench.errors import ConfigError, InvalidPoseError, UnknownNameError
 from graspbench.spatial import make_T, rot_y, rot_z, rpy_to_R
+from graspbench.vocabulary import SELECTIONS
 
 # A 5-grasp example worked by hand (see test_hand_worked_example_*). Grasp 1 is infeasible at the
 # start (m_a_start = 0) although it is best at the goal and has the smallest m_g.
@@ -185,7 +186,7 @@ def test_select_builtin_rules_on_worked_example() -> None:
     assert metric.select("avg", M_A_START, M_A_GOAL, M_G) == 4
     assert metric.select("worst", M_A_START, M_A_GOAL, M_G) == 0
     np.testing.assert_array_equal(metric.ranking("worst", M_A_START, M_A_GOAL, M_G), [0, 2, 3, 4])
-    for rule in metric.SELECTION_RULES:
+    for rule in SELECTIONS:
         order = metric.ranking(rule, M_A_START, M_A_GOAL, M_G, rng=np.random.default_rng(1))
         assert 1 not in order  # infeasible at the start: never ranked, never selected
         assert sorted(order) == [0, 2, 3, 4]
@@ -204,7 +205,7 @@ def test_worst_is_last_of_avg_on_random_input() -> None:
 
 def test_select_empty_candidate_set_returns_none() -> None:
     zeros = np.zeros(3)
-    for rule in metric.SELECTION_RULES:
+    for rule in SELECTIONS:
         rng = np.random.default_rng(0)
         assert metric.select(rule, zeros, [1.0, 2.0, 3.0], [0.0, 0.1, 0.2], rng=rng) is None
 
@@ -306,3 +307,23 @@ def test_user_rule_returning_outside_g_is_rejected() -> None:
             metric.select("always_zero", [0.0, 1.0], [1.0, 1.0], [0.0, 0.0])
     finally:
         metric.unregister_selection_rule("always_zero")
+
+
+# -------------------- settings and registry
+
+
+def test_the_built_in_rules_are_the_vocabulary_selections_in_order() -> None:
+    assert metric.selection_rules()[: len(SELECTIONS)] == SELECTIONS
+    for name in SELECTIONS:
+        with pytest.raises(ConfigError, match="built in"):
+            metric.register_selection_rule(name, lambda s, e, g, m, r: np.flatnonzero(m))
+
+
+def test_metric_config_defaults_and_bad_grids() -> None:
+    cfg = metric.MetricConfig()
+    assert (cfg.psi_step_deg, cfg.exist_psi_step_deg) == (10.0, 20.0)
+    metric.MetricConfig(psi_step_deg=5.0, exist_psi_step_deg=5.0)  # the same grid is a subset
+    for kw in ({"psi_step_deg": 0.0}, {"psi_step_deg": float("nan")}, {"exist_psi_step_deg": 15.0}):
+        with pytest.raises(ConfigError, match="psi_step_deg") as e:
+            metric.MetricConfig(**kw)  # type: ignore[arg-type]
+        assert "\n" not in str(e.value)

@@ -11,7 +11,7 @@ import pytest
 from graspbench import spatial
 from graspbench.grasps import Grasp, generate_grasps
 from graspbench.metric_arm import ArmMetric, arm_metric, first_feasible_pose, grasp_poses
-from graspbench.robot.arm import Arm, load_arm
+from graspbench.robot.arm import Arm
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.world.collision import CollisionChecker
 from graspbench.world.scene import SceneConfig, World, WorldSpec
@@ -20,11 +20,6 @@ SC = SceneConfig()
 STEP = np.deg2rad(10.0)
 PSI = psi_grid(STEP)
 T_START = spatial.make_T(spatial.rot_z(0.3), [0.55, -0.35, SC.table_top_z + SC.clearance])
-
-
-@pytest.fixture(scope="module")
-def arm() -> Arm:
-    return load_arm("lwa4")
 
 
 Setup = tuple[World, CollisionChecker, list[Grasp]]

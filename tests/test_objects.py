@@ -1,4 +1,5 @@
-"""Tests of the object catalog: sizes, masses, meshes, MuJoCo geoms and YAML loading."""
+"""Tests of the objects (graspbench.world.catalog, objects, shapes, object_geoms): sizes, masses,
+meshes, MuJoCo geoms, roles, and YAML loading with one-line errors for every malformed file."""
 
 from __future__ import annotations
 
@@ -11,14 +12,10 @@ import yaml
 
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.paths import configs_dir
-from graspbench.world.objects import (
-    ObjectModel,
-    add_object_geoms,
-    collision_piece_count,
-    list_objects,
-    load_object,
-    object_mesh,
-)
+from graspbench.world.catalog import list_objects, load_object, load_object_file, objects_with_role
+from graspbench.world.object_geoms import add_object_geoms
+from graspbench.world.objects import ObjectModel, collision_piece_count, object_mesh
+from graspbench.world.shapes import SHAPES, size_keys
 
 # Reference figures (reference/objects.md): full extents x, y, z [m] and mass [kg].
 REFERENCE = {
@@ -77,10 +74,7 @@ def test_sizes_and_mass_match_reference(name: str) -> None:
     np.testing.assert_allclose(2 * obj.half_extents, extents, atol=1e-3)
     assert obj.height == pytest.approx(extents[2], abs=1e-3)
     assert obj.radius == pytest.approx(max(extents[:2]) / 2, abs=1e-3)
-    np.testing.assert_allclose(obj.main_axis, [0, 0, 1])
-    np.testing.assert_allclose(obj.opening_center, [0, 0, obj.height])
     assert obj.opening == (name in CONTAINERS)
-    assert obj.is_box == (name in ("sun_maid", "cheezit"))
     np.testing.assert_allclose(obj.com[:2], 0.0, atol=1e-9)
     assert 0.0 < obj.com[2] < obj.height
 
@@ -189,11 +183,15 @@ def _write(directory: Path, name: str, text: str) -> Path:
     return path
 
 
+GOOD_BOX = "name: bad\nshape: box\nsize: {x: 0.1, y: 0.1, z: 0.1}\nmass: 0.1\n"
+
+
 def test_user_yaml_in_extra_dir_loads(tmp_path: Path) -> None:
     _write(
         tmp_path,
         "toy_egg",
-        "shape: ellipsoid\nsize: {x: 0.04, y: 0.05, z: 0.06}\nmass: 0.05\nroles: [pick_place]\n",
+        "name: toy_egg\nshape: ellipsoid\nsize: {x: 0.04, y: 0.05, z: 0.06}\nmass: 0.05\n"
+        "roles: [pick_place]\n",
     )
     assert "toy_egg" in list_objects([tmp_path])
     assert "toy_egg" not in list_objects()
@@ -205,43 +203,155 @@ def test_user_yaml_in_extra_dir_loads(tmp_path: Path) -> None:
     assert add_object_geoms(spec, body, egg, "egg", visual=False) == ["egg_col0"]
     assert spec.compile().body_mass[1] == pytest.approx(0.05, abs=1e-12)
     # Defaults of an open container are filled in.
-    _write(tmp_path, "mug", "shape: cup\nsize: {diameter: 0.08, height: 0.09}\nmass: 0.3\nroles: [poured]\n")
+    _write(
+        tmp_path,
+        "mug",
+        "name: mug\nshape: cup\nsize: {diameter: 0.08, height: 0.09}\nmass: 0.3\nroles: [poured]\n",
+    )
     mug = load_object("mug", [tmp_path])
     assert mug.opening and mug.size["wall_thickness"] > 0 and mug.size["bottom_diameter"] == 0.08
 
 
-@pytest.mark.parametrize(
-    ("text", "fragments"),
-    [
-        ("shape: box\nsize: {x: 0.1, y: 0.1\nmass: 0.1\n", ["YAML syntax error", "line"]),
-        ("shape: box\nsize: {x: 0.1, y: 0.1, z: 0.1}\nmass: 0.1\ncolour: red\n", ["'colour'", "rgba"]),
-        (
-            "shape: box\nsize: {x: 0.1, y: 0.1, z: 0.1, w: 0.1}\nmass: 0.1\n",
-            ["'w'", "valid keys are: x, y, z"],
-        ),
-        ("shape: box\nsize: {x: -0.1, y: 0.1, z: 0.1}\nmass: 0.1\n", ["'x'", "positive"]),
-        ("shape: box\nsize: {x: 0.1, y: 0.1, z: big}\nmass: 0.1\n", ["'z'", "number"]),
-        ("shape: box\nsize: {x: 0.1, y: 0.1}\nmass: 0.1\n", ["misses", "z"]),
-        ("shape: box\nsize: {x: 0.1, y: 0.1, z: 0.1}\n", ["missing", "mass"]),
-        ("shape: blob\nsize: {x: 0.1}\nmass: 0.1\n", ["'blob'", "cylinder", "superquadric"]),
-        ("shape: box\nsize: {x: 0.1, y: 0.1, z: 0.1}\nmass: 0\n", ["mass"]),
-        ("shape: box\nsize: {x: 0.1, y: 0.1, z: 0.1}\nmass: 0.1\nroles: [eat]\n", ["roles", "receiver"]),
-        ("shape: box\nsize: {x: 0.1, y: 0.1, z: 0.1}\nmass: 0.1\nrgba: [1, 0]\n", ["rgba"]),
-        (
-            "shape: cup\nsize: {diameter: 0.05, height: 0.05, wall_thickness: 0.03}\nmass: 0.1\n",
-            ["wall_thickness"],
-        ),
-        ("name: other\nshape: box\nsize: {x: 0.1, y: 0.1, z: 0.1}\nmass: 0.1\n", ["'name'", "bad"]),
-    ],
-)
+def test_load_object_takes_a_file_path(tmp_path: Path) -> None:
+    """``object=<file>``: a path (Path, or text with a separator or a .yaml suffix) loads that file."""
+    path = _write(tmp_path, "tea_tin", GOOD_BOX.replace("bad", "tea_tin"))
+    for ref in (path, str(path)):
+        assert load_object(ref).name == "tea_tin"
+    assert load_object_file(path) == load_object(path)
+    catalog_file = configs_dir() / "object" / "pringles.yaml"
+    assert load_object(catalog_file) == load_object("pringles")
+    with pytest.raises(ConfigError, match="no such file") as e:
+        load_object(tmp_path / "nope.yaml")
+    assert "\n" not in str(e.value)
+
+
+def test_objects_with_role_come_from_the_yaml_roles(tmp_path: Path) -> None:
+    for role in ("pick_place", "poured", "receiver"):
+        expected = [n for n in list_objects() if role in load_object(n).roles]
+        assert objects_with_role(role) == expected and expected
+    assert objects_with_role("receiver") == ["red_bowl", "red_cup", "red_plate"]
+    assert "pringles" in objects_with_role("poured") and "pringles" in objects_with_role("pick_place")
+    # A new YAML with roles: [poured] is a poured object, no code involved.
+    _write(tmp_path, "jug", GOOD_BOX.replace("bad", "jug") + "roles: [poured]\n")
+    assert "jug" in objects_with_role("poured", [tmp_path])
+    assert "jug" not in objects_with_role("poured")
+    assert "jug" not in objects_with_role("pick_place", [tmp_path])
+    with pytest.raises(UnknownNameError, match="valid roles are: pick_place, poured, receiver"):
+        objects_with_role("juggled")
+    _write(tmp_path, "broken", "name: broken\nshape: box\n")
+    with pytest.raises(ConfigError, match=r"broken\.yaml"):
+        objects_with_role("poured", [tmp_path])
+
+
+def test_shapes_know_their_size_keys() -> None:
+    assert set(SHAPES) == {
+        "cylinder",
+        "box",
+        "ellipsoid",
+        "superquadric",
+        "cone",
+        "cup",
+        "bowl",
+        "plate",
+        "bottle",
+    }
+    assert size_keys("box") == (("x", "y", "z"), ())
+    assert size_keys("superquadric") == (("x", "y", "z"), ("e1", "e2"))
+    with pytest.raises(UnknownNameError, match="valid shapes are"):
+        size_keys("teapot")
+
+
+BOX = "name: bad\nshape: box\n"
+MALFORMED = [
+    # (text of bad.yaml, fragments the one-line message must hold)
+    ("", ["the file is empty", "name, shape, size, mass (required)"]),
+    ("# only a comment\n", ["the file is empty"]),
+    ("- shape: box\n- mass: 1\n", ["expected a mapping with keys name, shape, size, mass", "got list"]),
+    ("just text\n", ["expected a mapping", "got str"]),
+    ("name: bad\nshape: box\nsize: {x: 0.1, y: 0.1\nmass: 0.1\n", ["YAML syntax error", "line"]),
+    (GOOD_BOX + "colour: red\n", ["unknown key 'colour'", "valid keys are: name, shape, size, mass, rgba"]),
+    ("shape: box\nsize: {x: 0.1, y: 0.1, z: 0.1}\nmass: 0.1\n", ["missing key(s) name", "'bad'"]),
+    (GOOD_BOX.replace("name: bad", "name: other"), ["name is 'other'", "must equal the file name 'bad'"]),
+    (GOOD_BOX.replace("name: bad", "name: 7"), ["name is 7", "file name 'bad'"]),
+    ("name: bad\nsize: {x: 0.1}\nmass: 0.1\n", ["missing key(s) shape", "required keys are"]),
+    (
+        "name: bad\nshape: blob\nsize: {x: 0.1}\nmass: 0.1\n",
+        ["shape 'blob' is unknown", "cylinder", "bottle"],
+    ),
+    ("name: bad\nshape:\nsize: {x: 0.1}\nmass: 0.1\n", ["shape None is unknown", "valid shapes are"]),
+    (BOX + "mass: 0.1\n", ["missing key(s) size"]),
+    (BOX + "size: [0.1, 0.1, 0.1]\nmass: 0.1\n", ["size must be a mapping", "x, y, z", "got list"]),
+    (
+        BOX + "size: {x: 0.1, y: 0.1, z: 0.1, w: 0.1}\nmass: 0.1\n",
+        ["size key 'w'", "valid keys are: x, y, z"],
+    ),
+    (BOX + "size: {x: -0.1, y: 0.1, z: 0.1}\nmass: 0.1\n", ["size key 'x'", "positive finite number [m]"]),
+    (BOX + "size: {x: 0, y: 0.1, z: 0.1}\nmass: 0.1\n", ["size key 'x'", "got 0"]),
+    (BOX + "size: {x: .nan, y: 0.1, z: 0.1}\nmass: 0.1\n", ["size key 'x'", "positive finite", "got nan"]),
+    (BOX + "size: {x: 0.1, y: .inf, z: 0.1}\nmass: 0.1\n", ["size key 'y'", "got inf"]),
+    (BOX + "size: {x: 0.1, y: 0.1, z: -.inf}\nmass: 0.1\n", ["size key 'z'", "got -inf"]),
+    (BOX + "size: {x: 0.1, y: 0.1, z: big}\nmass: 0.1\n", ["size key 'z'", "number", "'big'"]),
+    (BOX + "size: {x: 0.1, y: 0.1, z: yes}\nmass: 0.1\n", ["size key 'z'", "got True"]),
+    (BOX + "size: {x: 0.1, y: 0.1}\nmass: 0.1\n", ["misses key(s) z", "valid keys are: x, y, z"]),
+    (BOX + "size: {x: 0.1, y: 0.1, z: 0.1}\n", ["missing key(s) mass"]),
+    (GOOD_BOX.replace("mass: 0.1", "mass: -1"), ["mass must be a positive finite number [kg], got -1"]),
+    (GOOD_BOX.replace("mass: 0.1", "mass: 0"), ["mass must be a positive", "got 0"]),
+    (GOOD_BOX.replace("mass: 0.1", "mass: .nan"), ["mass must be a positive finite number [kg], got nan"]),
+    (GOOD_BOX.replace("mass: 0.1", "mass: .inf"), ["mass", "got inf"]),
+    (GOOD_BOX.replace("mass: 0.1", "mass:"), ["mass", "got None"]),
+    (GOOD_BOX.replace("mass: 0.1", "mass: heavy"), ["mass", "got 'heavy'"]),
+    (GOOD_BOX + "roles: [eat]\n", ["roles has invalid value(s) ['eat']", "pick_place, poured, receiver"]),
+    (GOOD_BOX + "roles: []\n", ["roles", "valid roles are"]),
+    (GOOD_BOX + "roles: 3\n", ["roles must be a list"]),
+    (GOOD_BOX + "rgba: [1, 0]\n", ["rgba must be 4 numbers in [0, 1]"]),
+    (GOOD_BOX + "rgba: [1, 0, 0, 2]\n", ["rgba"]),
+    (GOOD_BOX + "source: [a, b]\n", ["source must be text"]),
+    (
+        "name: bad\nshape: cup\nsize: {diameter: 0.05, height: 0.05, wall_thickness: 0.03}\nmass: 0.1\n",
+        ["wall_thickness", "leaves no cavity"],
+    ),
+    (
+        "name: bad\nshape: superquadric\nsize: {x: 0.1, y: 0.1, z: 0.1, e1: 3}\nmass: 0.1\n",
+        ["size key 'e1'", "[0.1, 2.0]"],
+    ),
+]
+
+
+@pytest.mark.parametrize(("text", "fragments"), MALFORMED)
 def test_malformed_yaml_raises_one_line_config_error(tmp_path: Path, text: str, fragments: list[str]) -> None:
+    """By name and by path: one ConfigError line ``object file <path>: ...`` naming the key."""
     path = _write(tmp_path, "bad", text)
+    for load in (lambda: load_object("bad", extra_dirs=[tmp_path]), lambda: load_object(path)):
+        with pytest.raises(ConfigError) as e:
+            load()
+        msg = str(e.value)
+        assert "\n" not in msg and msg.startswith(f"object file {path}: ")
+        for fragment in fragments:
+            assert fragment in msg, msg
+
+
+def test_error_names_the_file_relative_to_the_working_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "configs" / "object").mkdir(parents=True)
+    path = _write(
+        tmp_path / "configs" / "object",
+        "x",
+        GOOD_BOX.replace("name: bad", "name: x").replace("mass: 0.1", "mass: -1"),
+    )
+    monkeypatch.chdir(tmp_path)
     with pytest.raises(ConfigError) as e:
-        load_object("bad", extra_dirs=[tmp_path])
-    msg = str(e.value)
-    assert "\n" not in msg and str(path) in msg
-    for fragment in fragments:
-        assert fragment in msg
+        load_object(path)
+    assert (
+        str(e.value)
+        == "object file configs/object/x.yaml: mass must be a positive finite number [kg], got -1"
+    )
+
+
+def test_every_catalog_file_names_itself() -> None:
+    for name in list_objects():
+        data = yaml.safe_load((configs_dir() / "object" / f"{name}.yaml").read_text())
+        assert data["name"] == name
 
 
 def test_missing_extra_dir_is_a_config_error(tmp_path: Path) -> None:

@@ -7,26 +7,30 @@ state of each segment (object at the start, held, or standing at the goal).
 from __future__ import annotations
 
 import itertools
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from graspbench import spatial
 from graspbench.errors import ConfigError, UnknownNameError
-from graspbench.experiment.runner import TrialKey
-from graspbench.experiment.trial import StudySettings, _bench, sample_instance
+from graspbench.experiment.key import TrialKey
+from graspbench.experiment.trial import StudySettings, bench, draw_instance
 from graspbench.metric_arm import arm_metric, first_feasible_pose
 from graspbench.planning import pipeline
+from graspbench.planning.config import PlannerConfig
 from graspbench.planning.ompl import PLANNERS, densify, plan
-from graspbench.planning.pipeline import Outcome, PlannerConfig, hand_path_length, home_configuration
+from graspbench.planning.pipeline import Outcome, Segment, hand_path_length, home_configuration
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.tasks.pick_place import goal_pose_options, referential_yaw
+from graspbench.vocabulary import FAILURE
 
 # A budget no OMPL call here comes near (they need ~0.3 s): results do not depend on the load of
 # the machine the tests share.
 SETTINGS = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
 PP_KEY = TrialKey("pick_place", "on_table", "pringles", None, 0, 0)
-POUR_KEY = TrialKey("pour", "", "pringles", "red_bowl", 0, 0)
+POUR_KEY = TrialKey("pour", "pour", "pringles", "red_bowl", 0, 0)
 CHECK_STEP = 0.005  # [rad], finer than the planner's own validation step
 SEED = 1234
 
@@ -34,7 +38,8 @@ SEED = 1234
 @pytest.fixture(scope="module")
 def easy():  # type: ignore[no-untyped-def]
     """The bench, and a fixed easy pick-and-place instance with one chosen side grasp."""
-    arm, b = _bench(SETTINGS, PP_KEY)
+    b = bench(SETTINGS, PP_KEY)
+    arm = b.arm
     sc = SETTINGS.scene
     z = sc.table_top_z + sc.clearance
     w = b.world
@@ -44,23 +49,23 @@ def easy():  # type: ignore[no-untyped-def]
     p_g = np.array([0.55, -0.20, z])
     psi = psi_grid(np.deg2rad(SETTINGS.metric.psi_step_deg))
     w.set_object_pose(T_s)
-    start = arm_metric(arm, b.checker, T_s, b.T_oh, b.preshapes, psi)
+    start = arm_metric(arm, b.checker, T_s, b.T_object_hand, b.preshapes, psi)
     side = np.array([g.family == "side" for g in b.grasps])
     gamma = referential_yaw(w.shoulder_point, T_s[:3, 3], p_g)
     opts = goal_pose_options(T_s, p_g, gamma, SETTINGS.pick_place.goal_yaw_steps)
-    idx, _ = first_feasible_pose(arm, b.checker, opts, b.T_oh, b.preshapes, psi)
+    idx, _ = first_feasible_pose(arm, b.checker, opts, b.T_object_hand, b.preshapes, psi)
     ok = np.nonzero(side & (start.m_a > 0) & (idx >= 0))[0]
     assert ok.size, "the easy instance has no side grasp feasible at start and goal"
     # The one approaching straightest from the robot's side (lowest such grasp on ties).
     d = (T_s[:3, 3] - w.shoulder_point)[:2]
-    along = np.array([(T_s @ b.T_oh[i])[:2, 2] @ d / np.linalg.norm(d) for i in ok])
+    along = np.array([(T_s @ b.T_object_hand[i])[:2, 2] @ d / np.linalg.norm(d) for i in ok])
     g = int(ok[np.argmax(np.round(along, 6))])
     w.set_object_pose(T_s)
     return arm, b, T_s, opts[idx[g]], g, start
 
 
 def _plan(b, task: str, T_s, T_g, g: int, Q, seed: int = SEED) -> Outcome:  # type: ignore[no-untyped-def]
-    return b.planner.plan_task(task, T_s, T_g, b.T_oh[g], b.preshapes[g], Q, seed=seed)
+    return b.planner.plan_task(task, T_s, T_g, b.T_object_hand[g], b.preshapes[g], Q, seed=seed)
 
 
 def _recheck(arm, b, outcome: Outcome, g: int, T_s, T_g, pour: bool) -> None:  # type: ignore[no-untyped-def]
@@ -74,7 +79,7 @@ def _recheck(arm, b, outcome: Outcome, g: int, T_s, T_g, pour: bool) -> None:  #
     try:
         for i, s in enumerate(segs):
             if s.held:
-                w.attach(b.T_oh[g])
+                w.attach(b.T_object_hand[g])
             else:
                 w.detach()
                 w.set_object_pose(T_s if i < first_held else T_g)
@@ -113,8 +118,8 @@ def test_easy_pick_place_succeeds_with_a_valid_path(easy) -> None:  # type: igno
     _recheck(arm, b, out, g, T_s, T_g, pour=False)
     # The hand is at the grasp when it closes and at the placed grasp when it opens.
     seg = {s.name: s for s in out.segments}
-    np.testing.assert_allclose(arm.fk(seg["approach"].path[-1]), T_s @ b.T_oh[g], atol=1e-6)
-    np.testing.assert_allclose(arm.fk(seg["place"].path[-1]), T_g @ b.T_oh[g], atol=1e-6)
+    np.testing.assert_allclose(arm.fk(seg["approach"].path[-1]), T_s @ b.T_object_hand[g], atol=1e-6)
+    np.testing.assert_allclose(arm.fk(seg["place"].path[-1]), T_g @ b.T_object_hand[g], atol=1e-6)
     assert out.plan_time_s > 0 and out.n_checks > 0
     assert set(out.segment_times_s) >= set(names)
 
@@ -218,7 +223,7 @@ def test_planner_config_rejects_unknown_names_and_bad_values() -> None:
     with pytest.raises(UnknownNameError) as e:
         PlannerConfig("nope")  # the planner's name is the first field
     assert "RRTConnect" in str(e.value) and "\n" not in str(e.value)
-    PlannerConfig("rrtconnect")  # case-insensitive
+    assert PlannerConfig("rrtconnect").ompl_name == "RRTConnect"  # case-insensitive
     assert "RRT" in PLANNERS
     for kw in (
         {"time_limit_s": 0.0},
@@ -230,17 +235,38 @@ def test_planner_config_rejects_unknown_names_and_bad_values() -> None:
             PlannerConfig(**kw)  # type: ignore[arg-type]
 
 
+def test_planner_config_loads_without_ompl() -> None:
+    code = (
+        "import sys; import graspbench.planning, graspbench.planning.config; "
+        "assert 'ompl' not in sys.modules, 'ompl imported'; "
+        "from graspbench.planning import TaskPlanner; assert 'ompl' in sys.modules"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+
+
+def test_every_reason_a_plan_fails_with_is_in_the_vocabulary() -> None:
+    for ompl_reason, reason in pipeline._OMPL_REASONS.items():
+        assert FAILURE[reason].per_segment, ompl_reason
+    assert all(not FAILURE[r].per_segment for r in pipeline._STAGES)
+    with pytest.raises(ConfigError, match="segments are"):
+        Segment("wiggle", np.zeros((2, 7)), held=False, planned=False, time_s=0.0)
+
+
 # ---------------------------------------------------------------------------- pouring
 def test_pour_pringles_into_the_red_bowl_succeeds_for_some_grasp() -> None:
-    arm, b = _bench(SETTINGS, POUR_KEY)
-    inst = sample_instance(SETTINGS, POUR_KEY, arm, b)
-    assert inst is not None and inst.T_world_receiver is not None
-    cand = np.nonzero((inst.start.m_a > 0) & (inst.goal_index >= 0))[0]
-    order = cand[np.argsort(-(inst.start.m_a[cand] + inst.m_a_goal[cand]), kind="stable")]
+    b = bench(SETTINGS, POUR_KEY)
+    arm = b.arm
+    drawn = draw_instance(SETTINGS, POUR_KEY, b)
+    assert drawn is not None
+    inst, rank, _ = drawn
+    assert inst.T_world_receiver is not None
+    cand = np.nonzero((rank.m_a_start > 0) & (rank.goal_index >= 0))[0]
+    order = cand[np.argsort(-(rank.m_a_start[cand] + rank.m_a_goal[cand]), kind="stable")]
     for g in order[:6]:
-        T_g = inst.goal_options[inst.goal_index[g]]
+        T_g = inst.goal_options[rank.goal_index[g]]
         b.world.set_receiver_pose(inst.T_world_receiver)
-        out = _plan(b, "pour", inst.T_world_start, T_g, int(g), inst.start.solutions(g))
+        out = _plan(b, "pour", inst.T_world_start, T_g, int(g), rank.start.solutions(g))
         if out.success:
             break
     else:
@@ -250,7 +276,7 @@ def test_pour_pringles_into_the_red_bowl_succeeds_for_some_grasp() -> None:
     _recheck(arm, b, out, int(g), inst.T_world_start, T_g, pour=True)
     # The transport ends with the object at the pouring pose, its opening over the bowl.
     q_pour = out.segments[3].path[-1]
-    T_obj = arm.fk(q_pour) @ spatial.inv_T(b.T_oh[g])
+    T_obj = arm.fk(q_pour) @ spatial.inv_T(b.T_object_hand[g])
     np.testing.assert_allclose(T_obj, T_g, atol=1e-6)
     opening = T_obj[:3, 3] + b.world.object_model.height * T_obj[:3, 2]
     rec = b.world.receiver_model

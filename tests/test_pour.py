@@ -7,8 +7,14 @@ import pytest
 
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.spatial import rot_z
-from graspbench.tasks.pour import POURED, RECEIVERS, PourConfig, pour_poses, pour_radius
-from graspbench.world.objects import load_object
+from graspbench.tasks.conditions import role_object
+from graspbench.tasks.pour import RECEIVER_CLEARANCE, PourConfig, pour_poses, pour_radius, sample_pour
+from graspbench.tasks.sampling import SamplingRegion
+from graspbench.world.catalog import load_object, objects_with_role
+from graspbench.world.scene import SceneConfig
+
+PAPER_POURED = ("pringles", "white_cup", "soft_scrub")
+PAPER_RECEIVERS = ("red_cup", "red_plate", "red_bowl")
 
 UP = np.array([0.0, 0.0, 1.0])
 TILTS = np.deg2rad([0.0, 10.0, 15.0, 30.0])
@@ -121,18 +127,54 @@ def test_bad_sizes_are_refused(bad: dict) -> None:
 
 def test_config_defaults_and_tilts_in_radians() -> None:
     cfg = PourConfig()
-    assert cfg.receiver in RECEIVERS
     np.testing.assert_allclose(cfg.tilts, np.deg2rad(cfg.tilts_deg))
-    for r in RECEIVERS:
-        assert PourConfig(receiver=r).receiver == r
-    assert set(POURED).isdisjoint(RECEIVERS)
+    np.testing.assert_allclose(cfg.rolls, np.deg2rad(cfg.rolls_deg))
 
 
-def test_config_unknown_receiver_names_the_valid_ones() -> None:
+def test_poured_objects_and_receivers_come_from_the_object_roles() -> None:
+    poured, receivers = objects_with_role("poured"), objects_with_role("receiver")
+    assert set(PAPER_POURED) <= set(poured) and set(PAPER_RECEIVERS) == set(receivers)
+    assert set(poured).isdisjoint(receivers)
+    for name in poured:
+        assert "poured" in role_object(name, "poured").roles
+
+
+def test_an_object_without_the_receiver_role_names_the_valid_receivers() -> None:
     with pytest.raises(UnknownNameError) as e:
-        PourConfig(receiver="teapot")
+        role_object("pringles", "receiver")
     msg = str(e.value)
-    assert "teapot" in msg and all(r in msg for r in RECEIVERS) and "\n" not in msg
+    assert "'pringles'" in msg and all(r in msg for r in PAPER_RECEIVERS) and "\n" not in msg
+
+
+def test_sample_pour_places_the_receiver_apart_and_orders_the_guesses_by_reach() -> None:
+    sc = SceneConfig()
+    cfg = PourConfig()
+    poured, receiver = load_object("pringles"), load_object("red_bowl")
+    shoulder = np.array([0.0, -0.1, 1.26])
+    n_inst = 0
+    for seed in range(20):
+        inst = sample_pour(np.random.default_rng(seed), cfg, sc, poured, receiver, shoulder)
+        if inst is None:
+            continue
+        n_inst += 1
+        assert inst.task == "pour" and inst.p_goal is None and inst.T_world_fixture is None
+        assert inst.T_world_receiver is not None
+        p_s, p_r = inst.T_world_start[:3, 3], inst.T_world_receiver[:3, 3]
+        assert p_s[2] == pytest.approx(sc.table_top_z + sc.clearance) == p_r[2]
+        sep = max(cfg.region.min_separation, receiver.radius + poured.radius + RECEIVER_CLEARANCE)
+        assert np.linalg.norm(p_r[:2] - p_s[:2]) >= sep
+        assert sc.on_table(p_r[:2], cfg.region.edge_margin + receiver.radius)
+        expected, _, _ = pour_poses(
+            p_r, receiver.radius, receiver.height, poured.radius, poured.height, cfg.n_guesses,
+            cfg.tilts, cfg.delta, cfg.rolls,
+        )  # fmt: skip
+        assert inst.goal_options.shape == expected.shape
+        d = np.linalg.norm(inst.goal_options[:, :3, 3] - shoulder, axis=1)
+        assert np.all(np.diff(d) >= 0)  # nearest to the shoulder first
+        assert sorted(map(tuple, np.round(inst.goal_options.reshape(len(d), -1), 12))) == sorted(
+            map(tuple, np.round(expected.reshape(len(d), -1), 12))
+        )
+    assert n_inst > 10
 
 
 @pytest.mark.parametrize(
@@ -143,13 +185,15 @@ def test_config_unknown_receiver_names_the_valid_ones() -> None:
         {"tilts_deg": (0.0, 45.0)},
         {"tilts_deg": (-5.0,)},
         {"tilts_deg": ()},
-        {"region_x": (0.9, 0.3)},
-        {"max_resample": 0},
+        {"delta": -0.01},
+        {"region": (0.35, 0.80)},
     ],
 )
 def test_config_rejects_bad_values(kw: dict) -> None:
     with pytest.raises(ConfigError):
         PourConfig(**kw)
+    with pytest.raises(ConfigError):
+        PourConfig(region=SamplingRegion(max_resample=0))
 
 
 def test_rolls_turn_the_object_about_its_own_axis_only() -> None:

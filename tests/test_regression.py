@@ -1,9 +1,8 @@
-"""CI regression check on success rates: a fixed-seed small study against a committed baseline.
+"""CI regression check: the success counts of a fixed-seed study equal the committed baseline exactly.
 
-The study (20 trials each of one pick-and-place and one pouring condition, all selection rules)
-is rerun and every selection's success count is compared with ``results/baseline/regression.csv``
-by a one-sided exact binomial test at alpha = 0.01: a real drop fails, noise does not. Regenerate
-the baseline with ``scripts/make_baseline.py`` after an intended change of behaviour.
+The pipeline is deterministic (see :mod:`graspbench.experiment.regression`), so any difference from
+``results/baseline/regression.csv`` is a change of behaviour: a bug to fix, or an intended change
+after which ``scripts/make_baseline.py`` rewrites the baseline (commit it with the change).
 """
 
 from __future__ import annotations
@@ -13,63 +12,57 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from graspbench.experiment.runner import TrialKey
-from graspbench.experiment.trial import StudySettings, run_trial
-from graspbench.report.stats import binomial_regression_check
-
-BASELINE = Path(__file__).resolve().parents[1] / "results" / "baseline" / "regression.csv"
-N_TRIALS = 20
-SEED = 7
-CONDITIONS = (
-    ("pick_place", "on_table", "pringles", None),
-    ("pour", "pour", "soft_scrub", "red_cup"),
+from graspbench.experiment.regression import (
+    BASELINE_PATH,
+    CONDITIONS,
+    COUNT_COLUMNS,
+    N_TRIALS,
+    count_differences,
+    error_messages,
+    regression_records,
+    success_counts,
 )
-REGRESSION_KEYS = tuple(
-    TrialKey(task, variant, obj, rec, i, SEED)
-    for task, variant, obj, rec in CONDITIONS
-    for i in range(N_TRIALS)
-)
+from graspbench.vocabulary import SELECTIONS
+
+BASELINE = Path(__file__).resolve().parents[1] / BASELINE_PATH
+REGENERATE = "after an intended change of behaviour run `.venv/bin/python scripts/make_baseline.py`"
 
 
-def regression_frame() -> pd.DataFrame:
-    """The records of the regression study (serial, default settings)."""
-    settings = StudySettings()
-    rows = [row for key in REGRESSION_KEYS for row in run_trial(settings, key)]
-    return pd.DataFrame(rows)
+def _baseline() -> pd.DataFrame:
+    return pd.read_csv(BASELINE, keep_default_na=False, dtype={"receiver": str})
 
 
 @pytest.fixture(scope="module")
-def observed() -> pd.DataFrame:
-    df = regression_frame()
-    df["receiver"] = df["receiver"].fillna("")
-    return (
-        df.groupby(["task", "object", "receiver", "selection"])["success"].agg(["sum", "count"]).reset_index()
-    )
+def records() -> pd.DataFrame:
+    return regression_records(workers=2)
 
 
-def test_baseline_covers_the_study(observed: pd.DataFrame) -> None:
-    base = pd.read_csv(BASELINE, keep_default_na=False)
-    assert len(base) == len(observed) == len(CONDITIONS) * 5
+def test_baseline_covers_the_study() -> None:
+    base = _baseline()
+    assert tuple(base.columns) == COUNT_COLUMNS
+    assert len(base) == len(CONDITIONS) * len(SELECTIONS)
     assert set(base["n"]) == {N_TRIALS}
 
 
-def test_success_rates_have_not_dropped(observed: pd.DataFrame) -> None:
-    base = pd.read_csv(BASELINE, keep_default_na=False)
-    merged = observed.merge(base, on=["task", "object", "receiver", "selection"], how="inner")
-    assert len(merged) == len(base)
-    drops = []
-    for r in merged.itertuples():
-        rate = r.successes / r.n
-        if not binomial_regression_check(int(r.sum), int(r.count), rate, alpha=0.01):
-            name = f"{r.task}/{r.object}/{r.receiver}/{r.selection}"
-            drops.append(f"{name}: {r.sum}/{r.count} vs baseline {r.successes}/{r.n}")
-    assert not drops, "success dropped significantly: " + "; ".join(drops)
+def test_no_trial_raised(records: pd.DataFrame) -> None:
+    assert not error_messages(records), f"trials raised: {error_messages(records)}"
 
 
-def test_regression_check_detects_a_real_drop() -> None:
-    base = pd.read_csv(BASELINE, keep_default_na=False)
-    best = base.sort_values("successes").iloc[-1]
-    rate = best.successes / best.n
-    assert rate > 0.5
-    # Half the baseline successes is a drop the check must flag.
-    assert not binomial_regression_check(int(best.successes) // 2, int(best.n), rate, alpha=0.01)
+def test_success_counts_equal_the_baseline(records: pd.DataFrame) -> None:
+    differences = count_differences(success_counts(records), _baseline())
+    assert not differences, (
+        f"success counts differ from {BASELINE_PATH} (the pipeline is deterministic, so this is a change "
+        f"of behaviour): {'; '.join(differences)}. If the change is a bug, fix it; {REGENERATE}."
+    )
+
+
+def test_the_check_fails_on_a_single_lost_success() -> None:
+    base = _baseline()
+    successes = base["successes"].to_numpy().copy()
+    i = int(successes.argmax())
+    successes[i] -= 1
+    differences = count_differences(base.assign(successes=successes), base)
+    assert len(differences) == 1
+    assert f"{successes[i]}/{N_TRIALS} successes, baseline {successes[i] + 1}/{N_TRIALS}" in differences[0]
+    assert count_differences(base, base) == []
+    assert count_differences(base.iloc[1:], base)[0].endswith("not run")

@@ -144,6 +144,18 @@ def test_raising_trial_is_recorded_and_study_goes_on(tmp_path: Path, reference, 
     )
 
 
+def test_error_records_are_retried_by_the_next_run(tmp_path: Path, reference: pd.DataFrame) -> None:
+    keys = make_keys()
+    first, _ = run(tmp_path, keys, ToySettings(fail_trials=(3,)), executor="serial")
+    assert (first.n_run, first.n_errors, first.n_retried) == (15, 2, 0)
+    second, frame = run(tmp_path, keys, executor="serial")  # the cause is fixed: the two are run again
+    assert (second.n_skipped, second.n_run, second.n_errors, second.n_retried) == (13, 2, 0, 2)
+    pd.testing.assert_frame_equal(frame, reference)  # the latest record of each trial counts
+    assert len((tmp_path / "records.jsonl").read_text().splitlines()) == 17  # append-only: 15 + 2 retries
+    third, _ = run(tmp_path, keys, executor="serial")
+    assert (third.n_skipped, third.n_run) == (15, 0)
+
+
 def test_dead_worker_is_recorded_and_study_goes_on(tmp_path: Path, reference: pd.DataFrame) -> None:
     keys = make_keys()
     summary, frame = run(tmp_path, keys, ToySettings(crash_trials=(4,)), executor="local", workers=2)

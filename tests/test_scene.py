@@ -1,9 +1,13 @@
 """Tests of the task scenes (graspbench.world.scene): every kind compiles and simulates cleanly,
-the mounted arm matches ``load_arm``, configuration errors are typed, and ``object_collides``
-sees an object sunk into the table or cutting into a fixture or receiver.
+the mounted arm matches ``load_arm``, nothing is logged to MUJOCO_LOG.TXT, configuration errors
+are typed, and ``object_collides`` sees an object sunk into the table or cutting into a fixture or
+receiver.
 """
 
 from __future__ import annotations
+
+import warnings
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -12,8 +16,8 @@ import pytest
 from graspbench import spatial
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.robot.arm import Arm, load_arm
+from graspbench.world.catalog import load_object, objects_with_role
 from graspbench.world.collision import CollisionChecker
-from graspbench.world.objects import list_objects, load_object
 from graspbench.world.scene import FIXTURES, SceneConfig, World, WorldSpec
 
 SC = SceneConfig()
@@ -21,20 +25,11 @@ OBJECT_XY = (0.55, -0.35)
 FIXTURE_XY = (0.60, 0.05)
 
 
-def _objects_with_role(role: str) -> list[str]:
-    return [n for n in list_objects() if role in load_object(n).roles]
-
-
-PICK_PLACE = _objects_with_role("pick_place")
-POURED = _objects_with_role("poured")
-RECEIVERS = _objects_with_role("receiver")
+PICK_PLACE = objects_with_role("pick_place")
+POURED = objects_with_role("poured")
+RECEIVERS = objects_with_role("receiver")
 KINDS: list[tuple[str, str, str | None]] = [(o, f, None) for o in PICK_PLACE for f in FIXTURES]
 KINDS += [(o, "none", r) for o in POURED for r in RECEIVERS]
-
-
-@pytest.fixture(scope="module")
-def arm() -> Arm:
-    return load_arm("lwa4")
 
 
 def upright(xy: tuple[float, float], z: float, yaw: float = 0.0) -> np.ndarray:
@@ -100,17 +95,40 @@ def test_scene_compiles_and_steps_without_warnings(
     np.testing.assert_allclose(d.mocap_pos[world.object_mocap], T_obj[:3, 3])
 
 
-def test_world_fk_equals_load_arm_fk(arm: Arm) -> None:
+def test_world_kinematics_are_the_arms(arm: Arm) -> None:
+    """Base pose, shoulder point and joint limits come from the same mounted robot model as the
+    arm's (bit for bit); the world's grasp and flange sites move as ``Arm.fk`` says."""
     world = World(WorldSpec(object="master_chef_can", fixture="box"))
-    np.testing.assert_allclose(world.T_world_base, arm.T_world_base, atol=1e-12)
+    np.testing.assert_array_equal(world.T_world_base, arm.T_world_base)
     np.testing.assert_allclose(world.T_world_base, SC.T_world_base, atol=1e-12)
-    np.testing.assert_allclose(world.shoulder_point, arm.shoulder_point, atol=1e-12)
+    np.testing.assert_array_equal(world.shoulder_point, arm.shoulder_point)
     np.testing.assert_array_equal(world.joint_limits, arm.joint_limits)
+    m, d = world.model, mujoco.MjData(world.model)
     rng = np.random.default_rng(3)
     lim = arm.joint_limits
     for q in rng.uniform(lim[:, 0], lim[:, 1], size=(200, 7)):
-        np.testing.assert_allclose(world.fk(q), arm.fk(q), atol=1e-12)
-        np.testing.assert_allclose(world.fk(q, "attachment_site"), arm.fk(q, "attachment_site"), atol=1e-12)
+        d.qpos[:7] = q
+        mujoco.mj_kinematics(m, d)
+        for site in ("grasp_site", "attachment_site"):
+            sid = m.site(site).id
+            T = spatial.make_T(d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid])
+            np.testing.assert_allclose(T, arm.fk(q, site), atol=1e-12)
+
+
+def test_building_every_kind_of_world_logs_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """MuJoCo writes its warnings to MUJOCO_LOG.TXT in the working folder: building, compiling and
+    stepping every kind of world (and the arm alone) must leave no such file and raise no warning."""
+    monkeypatch.chdir(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_arm("lwa4")
+        for obj, fixture, receiver in KINDS:
+            world = World(WorldSpec(object=obj, fixture=fixture, receiver=receiver))
+            place_task(world)
+            for _ in range(5):
+                mujoco.mj_step(world.model, world.data)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize(

@@ -92,6 +92,44 @@ def test_half_written_last_line_is_ignored_then_cut(tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(final.frame(), writer.frame())
 
 
+def error_row(k: dict) -> list[dict]:
+    return [{"selection": None, "success": False, "failure_reason": "error", "error": "RuntimeError: boom"}]
+
+
+def test_error_records_are_not_done_and_the_latest_record_wins(tmp_path: Path) -> None:
+    folder = tmp_path / "run"
+    store = RecordStore(folder, SETTINGS)
+    store.append(key(trial=0), rows(key(trial=0)))
+    store.append(key(trial=1), error_row(key(trial=1)))
+    k0, k1 = (tuple(key(trial=t)[c] for c in KEY_COLUMNS) for t in (0, 1))
+    assert store.done_keys() == {k0} and store.error_keys() == {k1} and len(store) == 2
+    store.append(key(trial=1), error_row(key(trial=1)))  # failed again
+    store.append(key(trial=1), rows(key(trial=1)))  # the retry that finished
+    assert store.done_keys() == {k0, k1} and store.error_keys() == set() and len(store) == 2
+    with pytest.raises(ConfigError, match="already recorded"):
+        store.append(key(trial=1), rows(key(trial=1)))
+    store.close()
+    lines = (folder / "records.jsonl").read_text().splitlines()
+    assert [json.loads(ln)["key"]["trial"] for ln in lines] == [0, 1, 1, 1]  # append-only
+    for again in (RecordStore(folder, SETTINGS), RecordStore(folder, read_only=True)):
+        assert again.done_keys() == {k0, k1} and again.error_keys() == set()
+        df = again.frame()
+        assert len(df) == 10 and df["error"].isna().all() and df["selection"].notna().all()
+        pd.testing.assert_frame_equal(df, store.frame())
+        again.close()
+
+
+def test_a_finished_record_followed_by_another_warns_and_the_latest_wins(tmp_path: Path) -> None:
+    store = RecordStore(tmp_path, SETTINGS)
+    store.append(key(), rows(key()))
+    store.close()
+    with open(tmp_path / "records.jsonl", "ab") as f:  # e.g. two hand-merged logs
+        f.write(store.encode(key(), error_row(key())))
+    with pytest.warns(UserWarning, match="recorded again; the latest is kept"):
+        again = RecordStore(tmp_path, SETTINGS)
+    assert again.done_keys() == set() and len(again.error_keys()) == 1
+
+
 def test_frame_columns_dtypes_and_order(tmp_path: Path) -> None:
     store = RecordStore(tmp_path, SETTINGS)
     ks = [key("mug", 1), key("can", 0, receiver="bowl"), key("mug", 0), key("can", 0)]
@@ -140,8 +178,11 @@ def test_settings_must_match(tmp_path: Path) -> None:
     same = RecordStore(tmp_path, {**SETTINGS, "objects": ("mug", "can")})  # tuple == list once stored
     assert len(same) == 1 and same.settings == json.loads(json.dumps(SETTINGS, sort_keys=True))
     same.close()
-    with pytest.raises(ConfigError, match="holds a different study; use a new folder or --resume"):
+    with pytest.raises(ConfigError, match="different study") as info:
         RecordStore(tmp_path, {**SETTINGS, "trials": 4})
+    assert "differs in trials" in str(info.value) and "--resume" not in str(info.value)
+    with pytest.raises(ConfigError, match=r"differs in objects\.1"):
+        RecordStore(tmp_path, {**SETTINGS, "objects": ["mug", "cup"]})
     assert len(RecordStore(tmp_path)) == 1  # no settings given: no check
 
 

@@ -7,7 +7,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from graspbench.experiment.runner import TrialKey, run_study
+from graspbench.experiment.key import TrialKey
+from graspbench.experiment.runner import run_study
 from graspbench.experiment.store import RecordStore
 from graspbench.experiment.trial import StudySettings, run_trial
 

@@ -1,4 +1,4 @@
-"""Tests of one trial: determinism (in and across processes), records, selections, bad keys."""
+"""Tests of one trial: determinism (in and across processes), records, the detailed result, bad keys."""
 
 from __future__ import annotations
 
@@ -18,29 +18,29 @@ import pytest
 from graspbench import metric
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.experiment import trial as trial_mod
-from graspbench.experiment.runner import TrialKey
-from graspbench.experiment.store import RECORD_COLUMNS
+from graspbench.experiment.key import TrialKey
 from graspbench.experiment.trial import (
-    SELECTIONS,
     StudySettings,
-    _bench,
+    TrialResult,
+    bench,
+    draw_instance,
+    plan_seed,
+    rows_of,
     run_trial,
-    sample_instance,
+    trial_result,
     trial_rng,
     validate_key,
 )
-from graspbench.planning.pipeline import PlannerConfig
-from graspbench.tasks.pick_place import VARIANTS
-from graspbench.tasks.pour import POURED, RECEIVERS
-from graspbench.world.objects import list_objects
+from graspbench.planning.config import PlannerConfig
+from graspbench.vocabulary import RECORD_COLUMNS, SELECTIONS, TIME_COLUMNS, VARIANTS, is_failure_reason
+from graspbench.world.catalog import list_objects, objects_with_role
 
 REPO = Path(__file__).resolve().parent.parent
 # A planning budget no OMPL call of these trials comes near: then nothing is stopped by the clock
 # and the records cannot depend on the load of the machine the tests share.
 SETTINGS = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
 PP_KEY = TrialKey("pick_place", "on_table", "pringles", None, 0, 0)  # every OMPL call ends well within budget
-POUR_KEY = TrialKey("pour", "", "pringles", "red_bowl", 1, 0)  # every OMPL call ends well within budget
-TIMING = ("plan_time_s", "rank_time_s", "segment_times_s")
+POUR_KEY = TrialKey("pour", "pour", "pringles", "red_bowl", 1, 0)  # every OMPL call ends well within budget
 
 
 def _strip(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -51,15 +51,20 @@ def _strip(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             {
                 k: ("nan" if isinstance(v, float) and math.isnan(v) else v)
                 for k, v in r.items()
-                if k not in TIMING
+                if k not in TIME_COLUMNS
             }
         )
     return out
 
 
 @pytest.fixture(scope="module")
-def pp_rows() -> list[dict[str, Any]]:
-    return run_trial(SETTINGS, PP_KEY)
+def pp_result() -> TrialResult:
+    return trial_result(SETTINGS, PP_KEY)
+
+
+@pytest.fixture(scope="module")
+def pp_rows(pp_result: TrialResult) -> list[dict[str, Any]]:
+    return rows_of(pp_result)
 
 
 # ---------------------------------------------------------------------------- determinism
@@ -82,9 +87,8 @@ def test_a_trial_in_a_separate_process_gives_identical_records(pp_rows: list[dic
     code = textwrap.dedent(
         f"""
         import json
-        from graspbench.experiment.runner import TrialKey
-        from graspbench.experiment.trial import StudySettings, run_trial
-        from graspbench.planning.pipeline import PlannerConfig
+        from graspbench.experiment import StudySettings, TrialKey, run_trial
+        from graspbench.planning import PlannerConfig
         settings = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
         rows = run_trial(settings, TrialKey(*{list(PP_KEY.as_tuple())!r}))
         print(json.dumps(rows))
@@ -97,18 +101,21 @@ def test_a_trial_in_a_separate_process_gives_identical_records(pp_rows: list[dic
 
 
 def test_different_trial_indices_give_different_instances() -> None:
-    arm, b = _bench(SETTINGS, PP_KEY)
-    a = sample_instance(SETTINGS, PP_KEY, arm, b)
-    c = sample_instance(SETTINGS, TrialKey("pick_place", "on_table", "pringles", None, 1, 0), arm, b)
-    d = sample_instance(SETTINGS, TrialKey("pick_place", "on_table", "pringles", None, 0, 1), arm, b)
+    b = bench(SETTINGS, PP_KEY)
+    a = draw_instance(SETTINGS, PP_KEY, b)
+    c = draw_instance(SETTINGS, TrialKey("pick_place", "on_table", "pringles", None, 1, 0), b)
+    d = draw_instance(SETTINGS, TrialKey("pick_place", "on_table", "pringles", None, 0, 1), b)
     assert a is not None and c is not None and d is not None
-    assert not np.allclose(a.T_world_start, c.T_world_start)
-    assert not np.allclose(a.T_world_start, d.T_world_start)  # the seed matters as well
-    assert a.p_goal is not None and c.p_goal is not None and not np.allclose(a.p_goal, c.p_goal)
-    again = sample_instance(SETTINGS, PP_KEY, arm, b)
+    assert not np.allclose(a[0].T_world_start, c[0].T_world_start)
+    assert not np.allclose(a[0].T_world_start, d[0].T_world_start)  # the seed matters as well
+    assert a[0].p_goal is not None and c[0].p_goal is not None
+    assert not np.allclose(a[0].p_goal, c[0].p_goal)
+    again = draw_instance(SETTINGS, PP_KEY, b)
     assert again is not None
-    np.testing.assert_array_equal(again.T_world_start, a.T_world_start)
-    np.testing.assert_array_equal(again.m_a_goal, a.m_a_goal)
+    np.testing.assert_array_equal(again[0].T_world_start, a[0].T_world_start)
+    np.testing.assert_array_equal(again[0].goal_options, a[0].goal_options)
+    np.testing.assert_array_equal(again[1].m_a_goal, a[1].m_a_goal)
+    assert again[2] == a[2]
 
 
 def test_trial_rng_depends_on_every_key_field() -> None:
@@ -119,18 +126,26 @@ def test_trial_rng_depends_on_every_key_field() -> None:
         TrialKey("pick_place", "on_table", "soft_scrub", None, 0, 0),
         TrialKey("pick_place", "on_table", "pringles", None, 2, 0),
         TrialKey("pick_place", "on_table", "pringles", None, 0, 7),
-        TrialKey("pour", "on_table", "pringles", "red_cup", 0, 0),
+        TrialKey("pour", "pour", "pringles", "red_cup", 0, 0),
     ):
         assert not np.allclose(trial_rng(k).random(4), base)
+
+
+def test_the_bench_is_built_once_per_process() -> None:
+    assert bench(SETTINGS, PP_KEY) is bench(SETTINGS, dataclasses.replace(PP_KEY, trial=5, seed=3))
+    assert bench(SETTINGS, PP_KEY) is not bench(SETTINGS, dataclasses.replace(PP_KEY, variant="on_box"))
+    other_home = dataclasses.replace(SETTINGS, ready_pos=(0.30, -0.40, 1.10))
+    assert bench(other_home, PP_KEY) is not bench(SETTINGS, PP_KEY)  # the home posture is part of it
 
 
 # ---------------------------------------------------------------------------- records and selections
 def test_rows_have_one_entry_per_selection_and_the_record_columns(pp_rows: list[dict[str, Any]]) -> None:
     assert [r["selection"] for r in pp_rows] == list(SELECTIONS)
     for r in pp_rows:
-        assert set(r) == set(RECORD_COLUMNS)
+        assert list(r) == list(RECORD_COLUMNS)  # the schema's columns, in its order
         assert {k: r[k] for k in PP_KEY.as_dict()} == PP_KEY.as_dict()
         assert r["error"] == ""
+        assert is_failure_reason(r["failure_reason"])
         if r["success"]:
             assert r["failure_reason"] == "" and r["hand_disp_m"] > 0
         else:
@@ -143,10 +158,10 @@ def test_rows_have_one_entry_per_selection_and_the_record_columns(pp_rows: list[
 
 
 def test_selected_grasps_follow_the_metric(pp_rows: list[dict[str, Any]]) -> None:
-    arm, b = _bench(SETTINGS, PP_KEY)
-    inst = sample_instance(SETTINGS, PP_KEY, arm, b)
-    assert inst is not None
-    s, e = inst.start.m_a, inst.m_a_goal
+    b = bench(SETTINGS, PP_KEY)
+    drawn = draw_instance(SETTINGS, PP_KEY, b)
+    assert drawn is not None
+    s, e = drawn[1].m_a_start, drawn[1].m_a_goal
     by = {r["selection"]: r for r in pp_rows}
     for rule in ("start", "goal", "avg"):
         assert by[rule]["grasp_id"] == metric.select(rule, s, e, b.m_g)
@@ -173,15 +188,121 @@ def test_selected_grasps_follow_the_metric(pp_rows: list[dict[str, Any]]) -> Non
                 )
 
 
+def test_a_trial_without_a_feasible_instance_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(trial_mod, "rank_instance", lambda *args: None)
+    result = trial_result(SETTINGS, PP_KEY)
+    assert result.instance is None and result.ranking is None
+    assert result.n_resample == SETTINGS.pick_place.region.max_resample
+    rows = rows_of(result)
+    assert [r["selection"] for r in rows] == list(SELECTIONS)
+    assert all(r["failure_reason"] == "no_feasible_instance" and not r["success"] for r in rows)
+    assert all(r["n_grasps"] == result.n_grasps > 0 and r["grasp_id"] == -1 for r in rows)
+
+
+# ---------------------------------------------------------------------------- the detailed result
+def test_run_trial_is_the_rows_of_the_detailed_result(
+    pp_result: TrialResult, pp_rows: list[dict[str, Any]]
+) -> None:
+    assert _strip(run_trial(SETTINGS, PP_KEY)) == _strip(pp_rows)
+    assert _strip(pp_result.rows()) == _strip(pp_rows)
+
+
+def test_the_detailed_result_holds_instance_ranking_and_plans(pp_result: TrialResult) -> None:
+    b = bench(SETTINGS, PP_KEY)
+    r = pp_result
+    assert r.key == PP_KEY and r.n_grasps == len(b.grasps)
+    assert r.instance is not None and r.ranking is not None
+    inst, rank = r.instance, r.ranking
+    assert inst.task == "pick_place" and inst.p_goal is not None and inst.T_world_fixture is None
+    assert inst.goal_options.ndim == 3 and inst.goal_options.shape[1:] == (4, 4)
+    G = rank.m_a_start > 0
+    assert rank.n_feasible == int(G.sum())
+    assert np.all(rank.goal_index[~G] == -1) and np.all(rank.goal_index < inst.goal_options.shape[0])
+    np.testing.assert_array_equal(rank.m_g, b.m_g)
+    assert [s.selection for s in r.selections] == list(SELECTIONS)
+    for s in r.selections:
+        assert s.grasp_id is not None and s.grasp is not None and s.outcome is not None
+        assert s.state is not None
+        assert s is r.selection(s.selection)
+        np.testing.assert_array_equal(s.grasp.T_object_hand, b.T_object_hand[s.grasp_id])
+        np.testing.assert_array_equal(s.state.T_object_hand, b.T_object_hand[s.grasp_id])
+        np.testing.assert_array_equal(s.state.preshape, b.preshapes[s.grasp_id])
+        np.testing.assert_array_equal(s.state.T_world_start, inst.T_world_start)
+        gi = rank.goal_index[s.grasp_id]
+        if gi >= 0:
+            assert s.state.T_world_goal is not None
+            np.testing.assert_array_equal(s.state.T_world_goal, inst.goal_options[gi])
+        else:
+            assert s.state.T_world_goal is None and s.outcome.failure_reason == "no_goal_guess"
+        if s.outcome.success:
+            names = [seg.name for seg in s.outcome.segments]
+            assert names[:3] == ["reach", "approach", "lift"] and "place" in names
+            assert [seg.held for seg in s.outcome.segments if seg.name in ("lift", "transport", "place")] == [
+                True,
+                True,
+                True,
+            ]
+            assert all(seg.path.ndim == 2 and seg.path.shape[1] == 7 for seg in s.outcome.segments)
+        # Rules choosing the same grasp share one outcome.
+        for t in r.selections:
+            if t.grasp_id == s.grasp_id:
+                assert t.outcome is s.outcome
+    with pytest.raises(KeyError):
+        r.selection("best")
+
+
+def test_the_plan_state_puts_the_world_where_the_plan_was_checked(pp_result: TrialResult) -> None:
+    b = bench(SETTINGS, PP_KEY)
+    w = b.world
+    done = [s for s in pp_result.selections if s.outcome is not None and s.outcome.success]
+    assert done, "no selection of the test trial succeeded"
+    s = done[0]
+    assert s.outcome is not None and s.state is not None
+    try:
+        for i, seg in enumerate(s.outcome.segments):
+            s.state.apply(w, s.outcome, i)
+            assert w.held == seg.held
+            # Every row of the segment's path is free in that state (the planner checked them there).
+            assert bool(np.all(b.checker.free_mask(seg.path[:: max(1, len(seg.path) // 20)])))
+    finally:
+        w.detach()
+
+
+def test_the_plan_seed_does_not_depend_on_the_rule() -> None:
+    assert plan_seed(PP_KEY, 3) == plan_seed(PP_KEY, 3)
+    assert plan_seed(PP_KEY, 3) != plan_seed(PP_KEY, 4)
+    assert plan_seed(PP_KEY, 3) != plan_seed(dataclasses.replace(PP_KEY, trial=1), 3)
+    assert 0 <= plan_seed(PP_KEY, 3) < 2**31
+
+
 # ---------------------------------------------------------------------------- bad keys
 @pytest.mark.parametrize(
     "key, kind, valid",
     [
         (TrialKey("fly", "on_table", "pringles", None, 0, 0), "task", ("pick_place", "pour")),
         (TrialKey("pick_place", "on_table", "teapot", None, 0, 0), "object", tuple(list_objects())),
-        (TrialKey("pick_place", "on_shelf", "pringles", None, 0, 0), "variant", VARIANTS),
-        (TrialKey("pour", "", "pringles", "sink", 0, 0), "receiver", RECEIVERS),
-        (TrialKey("pour", "", "master_chef_can", "red_cup", 0, 0), "poured object", POURED),
+        (TrialKey("pick_place", "on_shelf", "pringles", None, 0, 0), "variant", VARIANTS["pick_place"]),
+        (TrialKey("pour", "on_table", "pringles", "red_cup", 0, 0), "variant", VARIANTS["pour"]),
+        (
+            TrialKey("pour", "pour", "pringles", "sink", 0, 0),
+            "receiver",
+            tuple(objects_with_role("receiver")),
+        ),
+        (
+            TrialKey("pour", "pour", "pringles", "pringles", 0, 0),
+            "receiver",
+            tuple(objects_with_role("receiver")),
+        ),
+        (
+            TrialKey("pour", "pour", "master_chef_can", "red_cup", 0, 0),
+            "poured object",
+            tuple(objects_with_role("poured")),
+        ),
+        (
+            TrialKey("pick_place", "on_table", "red_bowl", None, 0, 0),
+            "pick-and-place object",
+            tuple(objects_with_role("pick_place")),
+        ),
     ],
 )
 def test_unknown_names_are_refused_before_any_work(
@@ -195,14 +316,22 @@ def test_unknown_names_are_refused_before_any_work(
     def no_world(*args: object) -> None:
         raise AssertionError("a world was built for a bad key")
 
-    monkeypatch.setattr(trial_mod, "_bench", no_world)
+    monkeypatch.setattr(trial_mod, "bench", no_world)
     with pytest.raises(UnknownNameError):
         run_trial(SETTINGS, key)
 
 
-def test_negative_trial_index_is_refused() -> None:
+def test_negative_trial_index_or_seed_is_refused() -> None:
     with pytest.raises(ConfigError, match="non-negative"):
         validate_key(TrialKey("pick_place", "on_table", "pringles", None, -1, 0))
+    with pytest.raises(ConfigError, match="seed"):
+        validate_key(TrialKey("pick_place", "on_table", "pringles", None, 0, -1))
+
+
+def test_a_receiver_given_to_pick_and_place_is_refused() -> None:
+    with pytest.raises(ConfigError, match="no receiver") as e:
+        validate_key(TrialKey("pick_place", "on_table", "pringles", "red_cup", 0, 0))
+    assert "\n" not in str(e.value)
 
 
 def test_study_settings_refuse_bad_selections() -> None:
@@ -211,3 +340,30 @@ def test_study_settings_refuse_bad_selections() -> None:
     assert "random" in str(e.value)
     with pytest.raises(ConfigError):
         StudySettings(selections=())
+
+
+def test_study_settings_refuse_a_missing_object_folder_and_a_bad_ready_pose(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="object_dirs") as e:
+        StudySettings(object_dirs=(str(tmp_path / "nope"),))
+    assert "\n" not in str(e.value)
+    with pytest.raises(ConfigError, match="ready_pos"):
+        StudySettings(ready_pos=(0.3, float("nan"), 1.1))
+
+
+# ---------------------------------------------------------------------------- objects from a user folder
+def test_an_object_of_a_user_folder_with_the_poured_role_can_be_poured(tmp_path: Path) -> None:
+    # A copy of the pringles can under another name: accepted for pouring by its roles alone.
+    text = (REPO / "configs" / "object" / "pringles.yaml").read_text().replace("name: pringles", "name: tube")
+    (tmp_path / "tube.yaml").write_text(text.replace("roles: [pick_place, poured]", "roles: [poured]"))
+    dirs = (str(tmp_path),)
+    key = TrialKey("pour", "pour", "tube", "red_bowl", 1, 0)
+    with pytest.raises(UnknownNameError, match="tube"):
+        validate_key(key)  # unknown without the folder
+    validate_key(key, dirs)
+    with pytest.raises(UnknownNameError, match="pick-and-place object 'tube'"):
+        validate_key(TrialKey("pick_place", "on_table", "tube", None, 0, 0), dirs)
+    settings = dataclasses.replace(SETTINGS, object_dirs=dirs)
+    result = trial_result(settings, key)
+    assert bench(settings, key).world.object_model.name == "tube"
+    # The same solid as the pringles can: the same trial, up to the key's name in the seeds.
+    assert result.instance is not None and result.n_grasps == len(bench(SETTINGS, POUR_KEY).grasps)

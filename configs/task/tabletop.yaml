@@ -1,4 +1,7 @@
-# Sampling of random task instances on the table (lengths [m]).
+# Sampling of random task instances on the table (lengths [m]). In each task, region_x, region_y,
+# min_separation, edge_margin and max_resample are its sampling region (graspbench.tasks.SamplingRegion):
+# where the object's start and the goal (or the receiver) are drawn, how far apart, how far inside the
+# table's edges, and how many draws a trial may reject before it gives up (no_feasible_instance).
 pick_place:
   region_x: [0.35, 0.80]
   region_y: [-0.70, 0.15]

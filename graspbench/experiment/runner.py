@@ -1,10 +1,11 @@
 """Parallel, resumable study runner.
 
 A study is a list of :class:`TrialKey`; a trial is a pure function ``trial_fn(settings, key) -> rows``.
-:func:`run_study` skips the trials already in the :class:`~graspbench.experiment.store.RecordStore`, runs
-the others on the chosen executor, and appends each trial's rows as soon as it finishes. Only the calling
-process writes to the store. A trial that raises becomes one error row and the study goes on; a worker
-process that dies (e.g. a segfault in native code) is found out and its trial recorded the same way.
+:func:`run_study` skips the trials the :class:`~graspbench.experiment.store.RecordStore` holds as finished,
+runs the others on the chosen executor, and appends each trial's rows as soon as it finishes. Only the
+calling process writes to the store. A trial that raises becomes one error row and the study goes on; a
+worker process that dies (e.g. a segfault in native code) is found out and its trial recorded the same way.
+An error row does not count as finished: the next run of the study retries that trial.
 
 Executors:
 
@@ -36,50 +37,22 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 from tqdm import tqdm
 
 from graspbench.errors import ConfigError, UnknownNameError
-from graspbench.experiment.store import KEY_COLUMNS, RecordStore
+from graspbench.experiment.key import TrialKey
+from graspbench.experiment.store import ERROR_REASON, KEY_COLUMNS, RecordStore
 
 log = logging.getLogger(__name__)
 
 EXECUTORS: tuple[str, ...] = ("local", "serial", "ray")
 _CRASH = "WorkerCrash: the worker process died running this trial"
 
-TrialFn = Callable[[Any, "TrialKey"], list[dict]]
+TrialFn = Callable[[Any, TrialKey], list[dict]]
 InitFn = Callable[[Any], None]
-
-
-@dataclass(frozen=True)
-class TrialKey:
-    """Identity of one trial; the trial's randomness derives from it alone.
-
-    Attributes:
-        task: Task name, e.g. ``"pick_place"``.
-        variant: Task variant, e.g. ``"on_table"``.
-        object: Manipulated object name.
-        receiver: Receiving object name (pouring), ``None`` otherwise.
-        trial: Trial index within the study.
-        seed: Study seed.
-    """
-
-    task: str
-    variant: str
-    object: str
-    receiver: str | None
-    trial: int
-    seed: int
-
-    def as_dict(self) -> dict[str, Any]:
-        """The key as a mapping of :data:`~graspbench.experiment.store.KEY_COLUMNS`."""
-        return asdict(self)
-
-    def as_tuple(self) -> tuple:
-        """The key as the tuple :meth:`RecordStore.done_keys` holds."""
-        return _key_tuple(self)
 
 
 def _key_tuple(key: Any) -> tuple:
@@ -97,10 +70,11 @@ class StudySummary:
 
     Attributes:
         n_total: Trials in the study.
-        n_skipped: Trials already in the store (resumed).
+        n_skipped: Trials already finished in the store (resumed).
         n_run: Trials run now (including failed ones).
         n_errors: Trials run now that raised (or whose worker died).
         wall_time_s: Wall time of the call [s].
+        n_retried: Trials run now whose previous record was an error.
     """
 
     n_total: int
@@ -108,6 +82,7 @@ class StudySummary:
     n_run: int
     n_errors: int
     wall_time_s: float
+    n_retried: int = 0
 
 
 @dataclass(frozen=True)
@@ -136,7 +111,8 @@ def _execute(trial_fn: TrialFn, settings: Any, key: TrialKey) -> _Outcome:
 
 def error_row(key: TrialKey, error: str) -> dict[str, Any]:
     """The single row recording a trial that failed with ``error`` ("ExceptionType: message")."""
-    return {**_key_dict(key), "selection": None, "success": False, "failure_reason": "error", "error": error}
+    row = {**_key_dict(key), "selection": None, "success": False, "failure_reason": ERROR_REASON}
+    return {**row, "error": error}
 
 
 # -- worker side ---------------------------------------------------------------------------------------
@@ -221,6 +197,25 @@ class _Recorder:
 def _mp_context() -> multiprocessing.context.BaseContext:
     methods = multiprocessing.get_all_start_methods()
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+@contextlib.contextmanager
+def _standard_default_start_method(method: str) -> Iterator[None]:
+    """Makes ``method`` the process-wide default start method while workers start, if it is not standard.
+
+    A new worker sets the start method its parent had as default; when the parent's default is not one
+    of multiprocessing's own (joblib's ``"loky"`` in a job of Hydra's joblib launcher), the worker cannot
+    set it and dies at start. The default is put back afterwards.
+    """
+    current = multiprocessing.get_start_method(allow_none=True)
+    if current is None or current in multiprocessing.get_all_start_methods():
+        yield
+        return
+    multiprocessing.set_start_method(method, force=True)
+    try:
+        yield
+    finally:
+        multiprocessing.set_start_method(current, force=True)
 
 
 def _check_picklable(what: str, obj: Any) -> None:
@@ -337,7 +332,11 @@ def _run_ray(
             kwargs["num_cpus"] = workers or None
             path = os.pathsep.join(p for p in sys.path if p)
             kwargs["runtime_env"] = {"env_vars": {"PYTHONPATH": path}}
-        ray.init(**kwargs)
+        try:
+            ray.init(**kwargs)
+        except (ConnectionError, RuntimeError, ValueError) as exc:  # no cluster at the address, ...
+            where = f"the Ray cluster at {ray_address}" if ray_address else "a local Ray"
+            raise ConfigError(f"executor=ray: cannot start or join {where}: {_error_text(exc)}") from None
         started = True
     try:
         remote = ray.remote(num_cpus=1)(_ray_entry)
@@ -381,7 +380,9 @@ def run_study(
     progress: bool = True,
     init_fn: InitFn | None = None,
 ) -> StudySummary:
-    """Runs the trials of a study that the store does not hold yet, recording each as it finishes.
+    """Runs the trials of a study that the store does not hold as finished, recording each as it ends.
+
+    Trials recorded as errors by an earlier run are run again (their new record supersedes the old).
 
     Args:
         keys: The study's trials (unique).
@@ -416,7 +417,7 @@ def run_study(
             raise ConfigError(f"trial key {key} appears twice in the study")
         seen.add(_key_tuple(key))
     store.lock()  # fails now, before any trial runs, if another process writes to this folder
-    done = store.done_keys()
+    done, failed_before = store.done_keys(), store.error_keys()
     todo = [k for k in keys if _key_tuple(k) not in done]
     n_workers = workers or os.cpu_count() or 1
     bar = tqdm(
@@ -437,7 +438,8 @@ def run_study(
                 for key in todo:
                     record(key, _execute(trial_fn, settings, key))
             elif executor == "local":
-                _run_local(todo, trial_fn, settings, init_fn, n_workers, record)
+                with _standard_default_start_method(_mp_context().get_start_method()):
+                    _run_local(todo, trial_fn, settings, init_fn, n_workers, record)
             else:
                 _run_ray(todo, trial_fn, settings, init_fn, workers, ray_address, record)
     finally:
@@ -448,22 +450,5 @@ def run_study(
         n_run=record.n_run,
         n_errors=record.n_errors,
         wall_time_s=time.perf_counter() - t0,
+        n_retried=sum(1 for k in todo if _key_tuple(k) in failed_before),
     )
-
-
-def iter_keys(
-    task: str, variant: str, objects: Sequence[str], trials: int, seed: int, receiver: str | None = None
-) -> Iterator[TrialKey]:
-    """Keys of ``trials`` trials per object, in (object, trial) order.
-
-    Args:
-        task: Task name.
-        variant: Task variant.
-        objects: Object names.
-        trials: Trials per object.
-        seed: Study seed.
-        receiver: Receiving object (pouring) or ``None``.
-    """
-    for obj in objects:
-        for i in range(trials):
-            yield TrialKey(task=task, variant=variant, object=obj, receiver=receiver, trial=i, seed=seed)

@@ -7,7 +7,10 @@ A run folder holds:
 * ``records.jsonl``: one JSON line per finished trial, ``{"key": {...}, "rows": [...]}``. A trial's rows
   land in a single ``write`` followed by ``flush`` and ``os.fsync``, so after a crash or a kill the file
   holds whole trials plus at most one half-written last line. That line is ignored when the folder is
-  read and cut off before the next append, so a trial is never recorded twice or half.
+  read and cut off before the next append, so a trial is never recorded half.
+  A trial that raised is recorded as one error row (``failure_reason`` ``"error"``) but does not count
+  as done: a rerun retries it and appends its new record after the old one. The file stays append-only;
+  the latest record of a key is the one that counts.
 * ``records.csv`` and ``records.parquet``: tables written by :meth:`RecordStore.export`.
 
 Rows are flat (one per trial × selection) with the units in the column names; see
@@ -32,6 +35,7 @@ import pandas as pd
 
 from graspbench.errors import ConfigError
 from graspbench.fileio import atomic_write, atomic_write_bytes
+from graspbench.vocabulary import FAILURE
 
 try:  # POSIX advisory locks keep two writers out of one folder; elsewhere the lock is skipped.
     import fcntl
@@ -116,6 +120,41 @@ def _key_tuple(key: Mapping[str, Any]) -> tuple:
     return tuple(key[c] for c in KEY_COLUMNS)
 
 
+ERROR_REASON = FAILURE["error"].name
+"""``failure_reason`` of the row recording a trial that raised (or whose worker died)."""
+
+
+def is_error_record(rows: Sequence[Mapping[str, Any]]) -> bool:
+    """Whether a trial's rows record an error (the trial raised) rather than a finished trial.
+
+    Args:
+        rows: The rows of one record.
+
+    Returns:
+        True when a row has ``failure_reason == "error"``: the trial is retried by the next run.
+    """
+    return any(row.get("failure_reason") == ERROR_REASON for row in rows)
+
+
+def _first_difference(a: Any, b: Any, path: str = "") -> str:
+    """The dotted path of the first value that differs between two JSON values ("" if equal)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if k not in a or k not in b:
+                return f"{path}{k}"
+            found = _first_difference(a[k], b[k], f"{path}{k}.")
+            if found:
+                return found
+        return ""
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            found = _first_difference(x, y, f"{path}{i}.")
+            if found:
+                return found
+        return ""
+    return "" if a == b else path.rstrip(".") or "(settings)"
+
+
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
     atomic_write_bytes(path, data)
 
@@ -152,8 +191,8 @@ class RecordStore:
         self.read_only = read_only
         self._records_path = self.path / RECORDS_FILE
         self._lock_fd: int | None = None
-        self._entries: list[dict[str, Any]] = []
-        self._done: set[tuple] = set()
+        self._entries: dict[tuple, dict[str, Any]] = {}  # the latest record of each key
+        self._done: set[tuple] = set()  # keys whose latest record is not an error
         self._good_size = 0  # bytes of records.jsonl made of whole lines
         if read_only:
             if not self.path.is_dir():
@@ -207,8 +246,9 @@ class RecordStore:
             return wanted
         if stored != wanted:
             raise ConfigError(
-                f"run folder {self.path} holds a different study; use a new folder or --resume with the "
-                "same config"
+                f"run folder {self.path} holds the records of a different study (its {META_FILE} differs in "
+                f"{_first_difference(stored, wanted)}); rerun with the settings it was made with to resume, "
+                "or choose another folder (output.run_dir=...) or name (name=...)"
             )
         return stored
 
@@ -231,12 +271,19 @@ class RecordStore:
                 rows = entry["rows"]
             except (ValueError, KeyError, TypeError):
                 raise ConfigError(f"{self._records_path} line {lineno} is corrupt") from None
-            if key in self._done:
-                msg = f"{self._records_path}: trial {key} recorded twice; the first is kept"
+            if key in self._done:  # only an error record may be followed by another of its key
+                msg = f"{self._records_path}: finished trial {key} recorded again; the latest is kept"
                 warnings.warn(msg, stacklevel=3)
-                continue
+            self._remember(key, {"key": entry["key"], "rows": rows})
+
+    def _remember(self, key: tuple, entry: dict[str, Any]) -> None:
+        """Makes ``entry`` the record of ``key`` (replacing an earlier one)."""
+        self._entries.pop(key, None)  # keep the table in the order records were written
+        self._entries[key] = entry
+        if is_error_record(entry["rows"]):
+            self._done.discard(key)
+        else:
             self._done.add(key)
-            self._entries.append({"key": entry["key"], "rows": rows})
 
     # -- writing ----------------------------------------------------------------------------------------
 
@@ -319,8 +366,12 @@ class RecordStore:
     def append(self, key: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> None:
         """Records one finished trial: one line, written, flushed and fsync'ed.
 
+        A trial whose record is an error may be appended again (its retry); the new record replaces
+        the old one in :meth:`frame` while both lines stay in the file.
+
         Raises:
-            ConfigError: The trial is already recorded, or another process writes to the folder.
+            ConfigError: The trial is already recorded (other than as an error), or another process
+                writes to the folder.
             TypeError, ValueError: As :meth:`encode`; nothing is written then.
         """
         data = self.encode(key, rows)
@@ -334,8 +385,7 @@ class RecordStore:
             f.flush()
             os.fsync(f.fileno())
         self._good_size += len(data)
-        self._done.add(k)
-        self._entries.append(entry)
+        self._remember(k, entry)
 
     # -- reading ----------------------------------------------------------------------------------------
 
@@ -345,22 +395,31 @@ class RecordStore:
         return self._settings
 
     def __len__(self) -> int:
+        """Trials recorded (finished or failed), each counted once."""
         return len(self._entries)
 
     def done_keys(self) -> set[tuple]:
-        """Keys (tuples in :data:`KEY_COLUMNS` order) of the recorded trials."""
+        """Keys (tuples in :data:`KEY_COLUMNS` order) of the finished trials: those to skip on a rerun.
+
+        A trial whose latest record is an error is not done (see :meth:`error_keys`).
+        """
         return set(self._done)
+
+    def error_keys(self) -> set[tuple]:
+        """Keys of the trials whose latest record is an error: a rerun retries them."""
+        return set(self._entries) - self._done
 
     def frame(self) -> pd.DataFrame:
         """All rows as a table with :data:`RECORD_COLUMNS` (then any extra columns, sorted by name).
 
+        Each trial contributes the rows of its latest record only (a retried error is replaced).
         Sorted by the key columns, then by selection (:data:`SELECTION_ORDER`), so the table does not
         depend on the order trials finished in. dtypes: strings ``string``, ``trial``/``seed`` int64,
         counts and ``grasp_id`` nullable ``Int64`` (missing where nothing was selected), times and
         displacement float64 (NaN when missing), ``success`` bool.
         """
         records = []
-        for entry in self._entries:
+        for entry in self._entries.values():
             for i, row in enumerate(entry["rows"]):
                 records.append({**row, "_row": i})
         df = pd.DataFrame.from_records(records) if records else pd.DataFrame()
@@ -401,3 +460,43 @@ class RecordStore:
         _atomic_write_bytes(csv_path, df.to_csv(index=False).encode())
         atomic_write(parquet_path, lambda tmp: df.to_parquet(tmp, engine="pyarrow", index=False))
         return csv_path, parquet_path
+
+
+PARQUET_FILE = "records.parquet"
+
+
+def read_records(folder: Path | str) -> pd.DataFrame:
+    """The records of a run folder or a results folder, read without writing anything there.
+
+    ``records.jsonl`` (a run folder's log) is read when present, else ``records.parquet`` (an exported
+    table, such as a committed results folder holds). No lock is taken and nothing is created, so the
+    folder may be read-only or being appended to by a running study (its whole trials are read).
+
+    Args:
+        folder: The folder holding the records.
+
+    Returns:
+        One row per trial × selection, as :meth:`RecordStore.frame` (the Parquet file as exported).
+
+    Raises:
+        ConfigError: The folder or its records file is missing, unreadable or corrupt, or holds no record.
+    """
+    path = Path(folder)
+    if not path.is_dir():
+        raise ConfigError(f"run folder {path} {'is not a folder' if path.exists() else 'does not exist'}")
+    source = next((path / n for n in (RECORDS_FILE, PARQUET_FILE) if (path / n).is_file()), None)
+    if source is None:
+        raise ConfigError(f"no records in {path} (expected {RECORDS_FILE} or {PARQUET_FILE})")
+    try:
+        if source.name == RECORDS_FILE:
+            frame = RecordStore(path, settings=None, read_only=True).frame()
+        else:
+            frame = pd.read_parquet(source)
+    except ConfigError:
+        raise
+    except (OSError, ValueError) as exc:  # unreadable, or corrupt (pyarrow's errors are ValueErrors)
+        reason = getattr(exc, "strerror", None) or (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise ConfigError(f"cannot read {source}: {reason}") from None
+    if frame.empty:
+        raise ConfigError(f"{source} holds no records")
+    return frame

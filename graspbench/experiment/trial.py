@@ -1,9 +1,15 @@
-"""One deterministic trial: sample an instance, rank the grasps, plan each selection's top grasp.
+"""One deterministic trial, composed in a straight line: bench → instance → metric → selection → plan → rows.
 
-A trial is a pure function of (study settings, task key: task, variant, object, receiver, trial
-index, seed). Its randomness comes from one ``np.random.Generator`` seeded from those values, and
-every OMPL call is seeded from them and the grasp id, so the records do not depend on the worker
-that runs the trial or on the order of trials. Worlds are compiled once per worker and reused.
+:func:`trial_result` runs a trial and keeps everything it computed (:class:`TrialResult`): the task
+instance, the ranking inputs, and per selection the chosen grasp, its plan and the world state the
+plan was checked in. :func:`run_trial` is that result as record rows (:func:`rows_of`).
+
+A trial is a pure function of (study settings, key: task, variant, object, receiver, trial index,
+seed). Its randomness comes from one ``np.random.Generator`` seeded from the key
+(:func:`trial_rng`), the random selection draws from a second one, and every OMPL call is seeded
+from the key and the grasp (:func:`plan_seed`), so records do not depend on the worker that runs
+the trial nor on the order of trials. Benches (compiled world, grasps, planner) are built once per
+worker and reused (:func:`bench`).
 """
 
 from __future__ import annotations
@@ -12,108 +18,78 @@ import dataclasses
 import json
 import time
 import zlib
-from dataclasses import dataclass, field
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from graspbench import metric, spatial
-from graspbench.errors import ConfigError, UnknownNameError
-from graspbench.experiment.runner import TrialKey
-from graspbench.grasps import Grasp, GraspConfig, generate_grasps
+from graspbench.errors import ConfigError
+from graspbench.experiment.key import TrialKey
+from graspbench.experiment.settings import StudySettings
+from graspbench.grasps import Grasp, generate_grasps
 from graspbench.metric_arm import ArmMetric, arm_metric, first_feasible_pose
-from graspbench.planning.pipeline import Outcome, PlannerConfig, TaskPlanner, home_configuration
+from graspbench.planning.pipeline import Outcome, TaskPlanner, home_configuration
 from graspbench.robot.arm import Arm, load_arm
 from graspbench.robot.ik_srs import psi_grid
-from graspbench.tasks.pick_place import (
-    FIXTURE_OF_VARIANT,
-    VARIANTS,
-    PickPlaceConfig,
-    goal_pose_options,
-    referential_yaw,
+from graspbench.tasks.conditions import validate_condition
+from graspbench.tasks.pick_place import FIXTURE_OF_VARIANT, sample_pick_place
+from graspbench.tasks.pour import sample_pour
+from graspbench.tasks.sampling import SamplingRegion, TaskInstance
+from graspbench.vocabulary import (
+    GOAL_AWARE_SELECTIONS,
+    KEY_COLUMNS,
+    RECORD_COLUMNS,
+    SELECTIONS,
+    failure_reason,
 )
-from graspbench.tasks.pour import POURED, RECEIVERS, PourConfig, pour_poses
+from graspbench.world.catalog import object_dirs as catalog_dirs
 from graspbench.world.collision import CollisionChecker
-from graspbench.world.objects import list_objects
-from graspbench.world.scene import SceneConfig, World, WorldSpec
+from graspbench.world.scene import World, WorldSpec
 
-TASKS = ("pick_place", "pour")
-SELECTIONS = ("start", "goal", "avg", "worst", "random")
+__all__ = [
+    "Bench",
+    "PlanState",
+    "Ranking",
+    "SelectionResult",
+    "StudySettings",
+    "TrialKey",
+    "TrialResult",
+    "bench",
+    "draw_instance",
+    "plan_grasp",
+    "plan_seed",
+    "rank_instance",
+    "rows_of",
+    "run_trial",
+    "sample_task",
+    "selection_rng",
+    "trial_result",
+    "trial_rng",
+    "validate_key",
+]
 
 
-@dataclass(frozen=True)
-class MetricConfig:
-    """Settings of the arm metric.
+# ---------------------------------------------------------------------------- key → randomness
+def validate_key(key: TrialKey, object_dirs: Iterable[str] = ()) -> None:
+    """Check a key's names and indices before any work.
 
-    Attributes:
-        psi_step_deg: Arm-angle grid of m_a [deg].
-        exist_psi_step_deg: Grid of the goal guesses' existence test [deg]; a multiple of
-            ``psi_step_deg`` so that its grid is a subset of the metric's.
+    Args:
+        key: The trial's key.
+        object_dirs: Further folders of object YAMLs (:attr:`StudySettings.object_dirs`).
+
+    Raises:
+        UnknownNameError: for an unknown task, variant, object or receiver, or an object without
+            the task's role (see :func:`~graspbench.tasks.conditions.validate_condition`).
+        ConfigError: for a malformed object file or a negative trial index or seed.
     """
-
-    psi_step_deg: float = 10.0
-    exist_psi_step_deg: float = 20.0
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.psi_step_deg) and 0 < self.psi_step_deg <= 180):
-            raise ConfigError(f"metric.psi_step_deg must be in (0, 180], got {self.psi_step_deg}")
-        ratio = self.exist_psi_step_deg / self.psi_step_deg
-        if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
-            raise ConfigError(
-                f"metric.exist_psi_step_deg must be a whole multiple of metric.psi_step_deg, "
-                f"got {self.exist_psi_step_deg} and {self.psi_step_deg}"
-            )
-
-
-@dataclass(frozen=True)
-class StudySettings:
-    """Everything a trial depends on besides its key (plain, picklable values)."""
-
-    robot: str = "lwa4"
-    scene: SceneConfig = field(default_factory=SceneConfig)
-    pick_place: PickPlaceConfig = field(default_factory=PickPlaceConfig)
-    pour: PourConfig = field(default_factory=PourConfig)
-    grasps: GraspConfig = field(default_factory=GraspConfig)
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
-    metric: MetricConfig = field(default_factory=MetricConfig)
-    selections: tuple[str, ...] = SELECTIONS
-    ready_pos: tuple[float, float, float] = (0.30, -0.45, 1.10)
-
-    def __post_init__(self) -> None:
-        for s in self.selections:
-            if s not in metric.selection_rules():
-                raise UnknownNameError("selection", s, metric.selection_rules())
-        if not self.selections:
-            raise ConfigError("at least one selection rule is needed")
-        # A sampling region off the table is refused here, before any world is built.
-        centre, half = np.asarray(self.scene.table_center), np.asarray(self.scene.table_size) / 2
-        for task, cfg in (("pick_place", self.pick_place), ("pour", self.pour)):
-            lo = np.maximum([cfg.region_x[0], cfg.region_y[0]], centre - half + cfg.edge_margin)
-            hi = np.minimum([cfg.region_x[1], cfg.region_y[1]], centre + half - cfg.edge_margin)
-            if np.any(lo > hi):
-                (x0, y0), (x1, y1) = centre - half, centre + half
-                raise ConfigError(
-                    f"task.{task}.region_x {tuple(cfg.region_x)} / region_y {tuple(cfg.region_y)} lie off "
-                    f"the table top (x {x0:.3f}..{x1:.3f}, y {y0:.3f}..{y1:.3f} m, "
-                    f"edge margin {cfg.edge_margin} m)"
-                )
-
-
-def validate_key(key: TrialKey) -> None:
-    """Check a key's names before any work (raises UnknownNameError / ConfigError)."""
-    if key.task not in TASKS:
-        raise UnknownNameError("task", key.task, TASKS)
-    if key.object not in list_objects():
-        raise UnknownNameError("object", key.object, list_objects())
-    if key.task == "pick_place" and key.variant not in VARIANTS:
-        raise UnknownNameError("pick-and-place variant", key.variant, VARIANTS)
-    if key.task == "pour":
-        if key.receiver not in RECEIVERS:
-            raise UnknownNameError("receiver", key.receiver, RECEIVERS)
-        if key.object not in POURED:
-            raise UnknownNameError("poured object", key.object, POURED)
+    validate_condition(key.task, key.variant, key.object, key.receiver, object_dirs)
     if key.trial < 0:
         raise ConfigError(f"trial index must be non-negative, got {key.trial}")
+    if key.seed < 0:
+        raise ConfigError(f"seed must be non-negative, got {key.seed}")
 
 
 def trial_rng(key: TrialKey) -> np.random.Generator:
@@ -122,31 +98,99 @@ def trial_rng(key: TrialKey) -> np.random.Generator:
     return np.random.default_rng([key.seed, tag, key.trial])
 
 
-# ---------------------------------------------------------------------------- per-worker cache
-@dataclass
-class _Bench:
+def selection_rng(key: TrialKey) -> np.random.Generator:
+    """The generator of the selection rules of a trial (the ``random`` rule draws from it)."""
+    return np.random.default_rng([key.seed, zlib.crc32(b"random-selection"), key.trial])
+
+
+def plan_seed(key: TrialKey, grasp_id: int) -> int:
+    """The OMPL seed of planning grasp ``grasp_id`` in a trial (the same whichever rule chose it)."""
+    return int(zlib.crc32(f"{key.seed}/{key.trial}/{grasp_id}".encode()) % (2**31 - 16))
+
+
+# ---------------------------------------------------------------------------- bench (per worker)
+@dataclass(frozen=True, eq=False)
+class Bench:
+    """A compiled world with its candidate grasps and task planner, reused by a worker's trials.
+
+    Attributes:
+        arm: The arm (IK, FK, joint limits).
+        world: The MuJoCo world: robot, table, the object and the task's fixture or receiver.
+        checker: Collision checker of ``world``.
+        grasps: Candidate grasps of the object (G of them).
+        T_object_hand: (G, 4, 4) hand poses in the object frame, one per grasp.
+        preshapes: (G, n_hand) finger preshapes [rad].
+        m_g: (G,) grasp metric: distance of the object's COM to each approach line [m].
+        planner: Task planner of ``world``, starting and ending at the home configuration.
+    """
+
+    arm: Arm
     world: World
     checker: CollisionChecker
-    grasps: list[Grasp]
-    T_oh: np.ndarray
+    grasps: tuple[Grasp, ...]
+    T_object_hand: np.ndarray
     preshapes: np.ndarray
     m_g: np.ndarray
     planner: TaskPlanner
 
 
 _ARMS: dict[str, Arm] = {}
-_BENCHES: dict[tuple[Any, ...], _Bench] = {}
+_BENCHES: dict[tuple[Any, ...], Bench] = {}
 
 
-def _bench(settings: StudySettings, key: TrialKey) -> tuple[Arm, _Bench]:
+def _fixture(key: TrialKey) -> str:
+    return FIXTURE_OF_VARIANT[key.variant] if key.task == "pick_place" else "none"
+
+
+def _object_source(name: str, object_dirs: tuple[str, ...]) -> str:
+    """What the world loads for an object: its name, or the file of ``object_dirs`` that defines it."""
+    for d in reversed(catalog_dirs(object_dirs)[1:]):  # later folders override earlier ones
+        path = Path(d) / f"{name}.yaml"
+        if path.is_file():
+            return str(path.resolve())
+    return name
+
+
+def bench(settings: StudySettings, key: TrialKey) -> Bench:
+    """The bench of a trial: built on first use in this process, then reused.
+
+    Benches are cached by what they depend on (robot, object, fixture, receiver, scene, grasps,
+    planner, ready pose, object folders); everything else of a trial is set per trial.
+
+    Args:
+        settings: Study settings.
+        key: The trial's key (its task, variant, object and receiver matter).
+
+    Raises:
+        ConfigError: if the object has no candidate grasp, or the ready pose no free IK solution.
+    """
     if settings.robot not in _ARMS:
         _ARMS[settings.robot] = load_arm(settings.robot)
     arm = _ARMS[settings.robot]
-    fixture = _fixture(key.variant) if key.task == "pick_place" else "none"
+    fixture = _fixture(key)
     receiver = key.receiver if key.task == "pour" else None
-    ck = (key.object, fixture, receiver, settings.scene, settings.grasps, settings.planner)
+    ck = (
+        settings.robot,
+        key.object,
+        fixture,
+        receiver,
+        settings.scene,
+        settings.grasps,
+        settings.planner,
+        settings.ready_pos,
+        settings.object_dirs,
+    )
     if ck not in _BENCHES:
-        world = World(WorldSpec(object=key.object, fixture=fixture, receiver=receiver, scene=settings.scene))
+        dirs = settings.object_dirs
+        world = World(
+            WorldSpec(
+                object=_object_source(key.object, dirs),
+                fixture=fixture,
+                receiver=_object_source(receiver, dirs) if receiver is not None else None,
+                scene=settings.scene,
+                robot=settings.robot,
+            )
+        )
         checker = CollisionChecker(world)
         gcfg = settings.grasps
         if key.task == "pour":  # a hand over the opening cannot pour
@@ -160,247 +204,379 @@ def _bench(settings: StudySettings, key: TrialKey) -> tuple[Arm, _Bench]:
         ready = spatial.make_T(np.diag([1.0, -1.0, -1.0]), settings.ready_pos)
         q_home = home_configuration(arm, checker, ready)
         planner = TaskPlanner(arm, checker, settings.planner, q_home)
-        _BENCHES[ck] = _Bench(
-            world, checker, grasps, T_oh, pre, metric.m_g(T_oh, world.object_model.com), planner
+        m_g = metric.m_g(T_oh, world.object_model.com)
+        _BENCHES[ck] = Bench(arm, world, checker, tuple(grasps), T_oh, pre, m_g, planner)
+    return _BENCHES[ck]
+
+
+# ---------------------------------------------------------------------------- instance and metric
+def sample_task(
+    settings: StudySettings, key: TrialKey, b: Bench, rng: np.random.Generator
+) -> TaskInstance | None:
+    """One draw of the key's task instance (poses only), or ``None`` when the draw is given up."""
+    w = b.world
+    if key.task == "pick_place":
+        return sample_pick_place(
+            rng, settings.pick_place, key.variant, settings.scene, w.object_model.radius, w.shoulder_point
         )
-    return arm, _BENCHES[ck]
+    if w.receiver_model is None:
+        raise ConfigError(f"pour trial {key} has no receiver")
+    return sample_pour(rng, settings.pour, settings.scene, w.object_model, w.receiver_model, w.shoulder_point)
 
 
-# ---------------------------------------------------------------------------- sampling
-def _upright(xy: np.ndarray, yaw: float, z: float) -> np.ndarray:
-    return spatial.make_T(spatial.rot_z(yaw), [xy[0], xy[1], z])
-
-
-def _sample_xy(
-    rng: np.random.Generator,
-    region_x: tuple[float, float],
-    region_y: tuple[float, float],
-    scene: SceneConfig,
-    margin: float,
-) -> np.ndarray:
-    for _ in range(1000):
-        xy = np.array([rng.uniform(*region_x), rng.uniform(*region_y)])
-        if scene.on_table(xy, margin):
-            return xy
-    raise ConfigError("the sampling region does not overlap the table (check task.region_x/region_y)")
+def _region(settings: StudySettings, task: str) -> SamplingRegion:
+    return settings.pick_place.region if task == "pick_place" else settings.pour.region
 
 
 @dataclass(frozen=True, eq=False)
-class Instance:
-    """A sampled task instance and the metric values of its grasps.
+class Ranking:
+    """What the selection rules rank a trial's grasps by.
 
     Attributes:
-        T_world_start: Object start pose.
-        T_world_fixture / T_world_receiver: Fixture and receiver poses (None if absent).
-        p_goal: Pick-and-place goal position (None for pouring).
-        goal_options: (K, 4, 4) goal object poses in the order they are tried.
-        start: m_a at the start and its solutions.
-        goal_index: (G,) index of each grasp's goal guess in goal_options (-1: none).
-        m_a_goal: (G,) m_a at each grasp's goal guess.
-        n_resample: Draws rejected before this instance.
-        rank_time_start_s / rank_time_goal_s: Wall time of m_a at the start / of the goal guesses [s].
+        start: m_a of every grasp at the start pose, with its collision-free IK solutions.
+        goal_index: (G,) index of each grasp's goal guess in the instance's ``goal_options``
+            (-1: none; always -1 outside the candidate set G).
+        m_a_goal: (G,) m_a at each grasp's goal guess (0: none).
+        m_g: (G,) grasp metric [m].
+        time_start_s: Wall time of m_a at the start [s].
+        time_goal_s: Wall time of the goal guesses [s].
     """
 
-    T_world_start: np.ndarray
-    T_world_fixture: np.ndarray | None
-    T_world_receiver: np.ndarray | None
-    p_goal: np.ndarray | None
-    goal_options: np.ndarray
     start: ArmMetric
     goal_index: np.ndarray
     m_a_goal: np.ndarray
-    n_resample: int
-    rank_time_start_s: float
-    rank_time_goal_s: float
+    m_g: np.ndarray
+    time_start_s: float
+    time_goal_s: float
+
+    @property
+    def m_a_start(self) -> np.ndarray:
+        """(G,) m_a at the start pose."""
+        return self.start.m_a
+
+    @property
+    def n_feasible(self) -> int:
+        """Size of the candidate set G (grasps with m_a > 0 at the start)."""
+        return int(np.count_nonzero(self.start.m_a > 0))
 
 
-def sample_instance(settings: StudySettings, key: TrialKey, arm: Arm, b: _Bench) -> Instance | None:
-    """Draw an instance whose start has at least one feasible grasp, and compute the metric."""
-    rng = trial_rng(key)
-    sc = settings.scene
+def rank_instance(
+    settings: StudySettings, b: Bench, instance: TaskInstance
+) -> tuple[TaskInstance, Ranking] | None:
+    """The metric of an instance: m_a at the start, goal guesses and m_a there.
+
+    Goal options where the object itself would touch the table, fixture or receiver are dropped
+    first (the returned instance holds the others).
+
+    Returns:
+        The instance with its usable goal options and the ranking, or ``None`` when the instance
+        is not valid: no usable goal option, no grasp feasible at the start, or a goal out of reach
+        of every grasp.
+    """
     w = b.world
     psi = psi_grid(np.deg2rad(settings.metric.psi_step_deg))
     psi_exist = psi_grid(np.deg2rad(settings.metric.exist_psi_step_deg))
-    obj = w.object_model
-    z_table = sc.table_top_z + sc.clearance
-    pp, po = settings.pick_place, settings.pour
-    cfg_region = (
-        (pp.region_x, pp.region_y, pp.edge_margin)
-        if key.task == "pick_place"
-        else (po.region_x, po.region_y, po.edge_margin)
+    w.set_fixture_pose(instance.T_world_fixture)
+    w.set_receiver_pose(instance.T_world_receiver)
+    options = instance.goal_options
+    options = options[[not w.object_collides(T) for T in options]]
+    if options.shape[0] == 0:
+        return None
+    T_s = instance.T_world_start
+    w.set_object_pose(T_s)
+    t0 = time.perf_counter()
+    start = arm_metric(b.arm, b.checker, T_s, b.T_object_hand, b.preshapes, psi)
+    t_start = time.perf_counter() - t0
+    G = start.m_a > 0
+    if not np.any(G):
+        return None
+    t0 = time.perf_counter()
+    n = len(b.grasps)
+    goal_index = np.full(n, -1, dtype=int)
+    m_a_goal = np.zeros(n, dtype=int)
+    gi = np.nonzero(G)[0]
+    idx, mg = first_feasible_pose(
+        b.arm, b.checker, options, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist
     )
-    max_draws = pp.max_resample if key.task == "pick_place" else po.max_resample
-    for n in range(max_draws):
-        w.detach()
-        xy_s = _sample_xy(rng, cfg_region[0], cfg_region[1], sc, cfg_region[2] + obj.radius)
-        T_s = _upright(xy_s, rng.uniform(-np.pi, np.pi), z_table)
-        T_fix = T_rec = None
-        p_goal = None
-        if key.task == "pick_place":
-            fixture_r = {
-                "none": 0.0,
-                "box": float(np.hypot(*sc.box_half_extents[:2])),
-                "open_box": float(np.hypot(*sc.open_box_inner[:2])) + sc.open_box_wall,
-            }[_fixture(key.variant)]
-            sep = max(pp.min_separation, fixture_r + obj.radius + 0.02)
-            xy_g = None
-            for _ in range(200):
-                cand = _sample_xy(
-                    rng, pp.region_x, pp.region_y, sc, pp.edge_margin + max(obj.radius, fixture_r)
-                )
-                if np.linalg.norm(cand - xy_s) >= sep:
-                    xy_g = cand
-                    break
-            if xy_g is None:
-                continue
-            fixture = _fixture(key.variant)
-            z_goal = z_table
-            if fixture == "box":
-                T_fix = _upright(xy_g, rng.uniform(-np.pi, np.pi), sc.table_top_z)
-                z_goal = sc.table_top_z + 2 * sc.box_half_extents[2] + sc.clearance
-            elif fixture == "open_box":
-                T_fix = _upright(xy_g, rng.uniform(-np.pi, np.pi), sc.table_top_z)
-                z_goal = sc.table_top_z + sc.open_box_wall + sc.clearance
-            p_goal = np.array([xy_g[0], xy_g[1], z_goal])
-            gamma = referential_yaw(w.shoulder_point, T_s[:3, 3], p_goal)
-            options = goal_pose_options(T_s, p_goal, gamma, pp.goal_yaw_steps)
-        else:
-            rec = w.receiver_model
-            assert rec is not None
-            sep = max(po.min_separation, rec.radius + obj.radius + 0.05)
-            xy_r = None
-            for _ in range(200):
-                cand = _sample_xy(rng, po.region_x, po.region_y, sc, po.edge_margin + rec.radius)
-                if np.linalg.norm(cand - xy_s) >= sep:
-                    xy_r = cand
-                    break
-            if xy_r is None:
-                continue
-            T_rec = _upright(xy_r, rng.uniform(-np.pi, np.pi), z_table)
-            options, _, _ = pour_poses(
-                T_rec[:3, 3],
-                rec.radius,
-                rec.height,
-                obj.radius,
-                obj.height,
-                po.n_guesses,
-                po.tilts,
-                po.delta,
-                po.rolls,
-            )
-            # Try the guesses on the robot's side of the receiver first (closest to the shoulder).
-            d = np.linalg.norm(options[:, :3, 3] - w.shoulder_point, axis=1)
-            options = options[np.argsort(d, kind="stable")]
-        w.set_fixture_pose(T_fix)
-        w.set_receiver_pose(T_rec)
-        # Goal poses where the object itself would touch the table, fixture or receiver are void.
-        options = options[[not w.object_collides(T) for T in options]]
-        if options.shape[0] == 0:
+    goal_index[gi], m_a_goal[gi] = idx, mg
+    t_goal = time.perf_counter() - t0
+    w.set_object_pose(T_s)
+    if not np.any(idx >= 0):
+        return None  # the goal is out of reach for every grasp: not a valid instance
+    kept = dataclasses.replace(instance, goal_options=options)
+    return kept, Ranking(start, goal_index, m_a_goal, b.m_g, t_start, t_goal)
+
+
+def draw_instance(
+    settings: StudySettings, key: TrialKey, b: Bench
+) -> tuple[TaskInstance, Ranking, int] | None:
+    """Draw instances until one is valid, and rank it (at most the region's ``max_resample`` draws).
+
+    Every draw comes from the trial's generator (:func:`trial_rng`), in order, so the instance is a
+    pure function of the settings and the key.
+
+    Returns:
+        ``(instance, ranking, n_resample)``: the first valid instance, its ranking and the draws
+        rejected before it; ``None`` if no draw was valid.
+    """
+    rng = trial_rng(key)
+    for n in range(_region(settings, key.task).max_resample):
+        b.world.detach()
+        drawn = sample_task(settings, key, b, rng)
+        if drawn is None:
             continue
-        w.set_object_pose(T_s)
-        t0 = time.perf_counter()
-        start = arm_metric(arm, b.checker, T_s, b.T_oh, b.preshapes, psi)
-        t_start = time.perf_counter() - t0
-        G = start.m_a > 0
-        if not np.any(G):
-            continue
-        t0 = time.perf_counter()
-        goal_index = np.full(len(b.grasps), -1, dtype=int)
-        m_a_goal = np.zeros(len(b.grasps), dtype=int)
-        gi = np.nonzero(G)[0]
-        idx, mg = first_feasible_pose(arm, b.checker, options, b.T_oh[gi], b.preshapes[gi], psi, psi_exist)
-        goal_index[gi], m_a_goal[gi] = idx, mg
-        t_goal = time.perf_counter() - t0
-        w.set_object_pose(T_s)
-        if not np.any(idx >= 0):
-            continue  # the goal is out of reach for every grasp: not a valid instance
-        return Instance(T_s, T_fix, T_rec, p_goal, options, start, goal_index, m_a_goal, n, t_start, t_goal)
+        ranked = rank_instance(settings, b, drawn)
+        if ranked is not None:
+            return ranked[0], ranked[1], n
     return None
 
 
-def _fixture(variant: str) -> str:
-    return FIXTURE_OF_VARIANT[variant]
+# ---------------------------------------------------------------------------- plan
+@dataclass(frozen=True, eq=False)
+class PlanState:
+    """The world a grasp's plan was checked in.
+
+    Attributes:
+        T_world_start: (4, 4) object pose at the start (before the grasp is closed).
+        T_world_goal: (4, 4) object pose at the goal guess (placed or pouring), ``None`` if none.
+        T_world_fixture: (4, 4) pose of the fixture box, ``None`` if absent.
+        T_world_receiver: (4, 4) pose of the receiver, ``None`` if absent.
+        T_object_hand: (4, 4) the grasp: hand pose in the object frame.
+        preshape: (n_hand,) finger preshape of the grasp [rad].
+    """
+
+    T_world_start: np.ndarray
+    T_world_goal: np.ndarray | None
+    T_world_fixture: np.ndarray | None
+    T_world_receiver: np.ndarray | None
+    T_object_hand: np.ndarray
+    preshape: np.ndarray
+
+    def apply(self, world: World, outcome: Outcome, segment: int) -> None:
+        """Put ``world`` in the state segment ``segment`` of ``outcome`` was checked in.
+
+        Fixture and receiver at their poses, the hand at the grasp's preshape, and the object held
+        at the grasp during a held segment, else standing at the start (before the first held
+        segment) or at the goal (after it).
+        """
+        world.set_fixture_pose(self.T_world_fixture)
+        world.set_receiver_pose(self.T_world_receiver)
+        world.set_hand(self.preshape)
+        segs = outcome.segments
+        world.detach()
+        if segs[segment].held:
+            world.attach(self.T_object_hand)
+            return
+        first_held = next((i for i, s in enumerate(segs) if s.held), len(segs))
+        if segment < first_held or self.T_world_goal is None:
+            world.set_object_pose(self.T_world_start)
+        else:
+            world.set_object_pose(self.T_world_goal)
+
+
+def plan_grasp(
+    b: Bench, key: TrialKey, instance: TaskInstance, ranking: Ranking, grasp_id: int
+) -> tuple[Outcome, PlanState]:
+    """Plan the key's task for one grasp of a ranked instance.
+
+    Returns:
+        The outcome (segments with joint paths and held flags) and the world state it was checked in.
+    """
+    g = int(grasp_id)
+    gi = int(ranking.goal_index[g])
+    state = PlanState(
+        T_world_start=instance.T_world_start,
+        T_world_goal=instance.goal_options[gi] if gi >= 0 else None,
+        T_world_fixture=instance.T_world_fixture,
+        T_world_receiver=instance.T_world_receiver,
+        T_object_hand=b.T_object_hand[g],
+        preshape=b.preshapes[g],
+    )
+    b.world.set_fixture_pose(state.T_world_fixture)
+    b.world.set_receiver_pose(state.T_world_receiver)
+    outcome = b.planner.plan_task(
+        key.task,
+        state.T_world_start,
+        state.T_world_goal,
+        state.T_object_hand,
+        state.preshape,
+        ranking.start.solutions(g),
+        seed=plan_seed(key, g),
+    )
+    return outcome, state
 
 
 # ---------------------------------------------------------------------------- the trial
-def _base_row(key: TrialKey, n_grasps: int) -> dict[str, Any]:
-    row = key.as_dict()
-    row.update(
-        selection="",
-        grasp_id=-1,
-        success=False,
-        failure_reason="",
-        hand_disp_m=float("nan"),
-        plan_time_s=0.0,
-        rank_time_s=0.0,
-        m_a_start=0,
-        m_a_goal=0,
-        n_grasps=n_grasps,
-        n_feasible=0,
-        n_checks=0,
-        segment_times_s="{}",
-        error="",
-    )
+@dataclass(frozen=True, eq=False)
+class SelectionResult:
+    """What one selection rule chose in a trial, and how its plan went.
+
+    Attributes:
+        selection: The rule's name.
+        grasp_id: Index of the chosen grasp among the candidates; ``None`` when the rule chose none.
+        grasp: The chosen grasp (``T_object_hand``, preshape, family); ``None`` when none.
+        outcome: The plan of the chosen grasp (shared by rules choosing the same grasp).
+        state: The world state the plan was checked in.
+        rank_time_s: Wall time of this rule's ranking, including m_a at the start and, for rules
+            that use it, the goal guesses [s].
+    """
+
+    selection: str
+    grasp_id: int | None
+    grasp: Grasp | None
+    outcome: Outcome | None
+    state: PlanState | None
+    rank_time_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class TrialResult:
+    """Everything one trial computed.
+
+    Attributes:
+        key: The trial's key.
+        n_grasps: Candidate grasps of the object.
+        instance: The task instance (its usable goal options); ``None`` when no valid instance
+            was drawn within the region's ``max_resample`` draws (``no_feasible_instance``).
+        ranking: The ranking inputs (m_a at start and goal guess, goal indices, m_g); ``None``
+            without an instance.
+        selections: One result per selection rule, in the settings' order.
+        n_resample: Draws rejected before the instance.
+    """
+
+    key: TrialKey
+    n_grasps: int
+    instance: TaskInstance | None
+    ranking: Ranking | None
+    selections: tuple[SelectionResult, ...]
+    n_resample: int
+
+    def selection(self, name: str) -> SelectionResult:
+        """The result of one selection rule (KeyError if the trial did not run it)."""
+        for s in self.selections:
+            if s.selection == name:
+                return s
+        raise KeyError(name)
+
+    def rows(self) -> list[dict[str, Any]]:
+        """The record rows of the trial (:func:`rows_of`)."""
+        return rows_of(self)
+
+
+def _uses_goal(selection: str) -> bool:
+    """Whether a rule's ranking needs the goal guesses (user rules are assumed to)."""
+    return selection in GOAL_AWARE_SELECTIONS or selection not in SELECTIONS
+
+
+def trial_result(settings: StudySettings, key: TrialKey) -> TrialResult:
+    """Run one trial and keep everything it computed.
+
+    Raises:
+        UnknownNameError / ConfigError: for a bad key, before any world is built.
+    """
+    validate_key(key, settings.object_dirs)
+    b = bench(settings, key)
+    drawn = draw_instance(settings, key, b)
+    if drawn is None:
+        empty = tuple(SelectionResult(sel, None, None, None, None, 0.0) for sel in settings.selections)
+        return TrialResult(key, len(b.grasps), None, None, empty, _region(settings, key.task).max_resample)
+    instance, ranking, n_resample = drawn
+    rng = selection_rng(key)
+    plans: dict[int, tuple[Outcome, PlanState]] = {}
+    results = []
+    for sel in settings.selections:
+        t0 = time.perf_counter()
+        g = metric.select(sel, ranking.m_a_start, ranking.m_a_goal, ranking.m_g, rng=rng)
+        rank_time = (
+            ranking.time_start_s
+            + (ranking.time_goal_s if _uses_goal(sel) else 0.0)
+            + (time.perf_counter() - t0)
+        )
+        if g is None:
+            results.append(SelectionResult(sel, None, None, None, None, rank_time))
+            continue
+        if g not in plans:
+            plans[g] = plan_grasp(b, key, instance, ranking, g)
+        outcome, state = plans[g]
+        results.append(SelectionResult(sel, int(g), b.grasps[g], outcome, state, rank_time))
+    return TrialResult(key, len(b.grasps), instance, ranking, tuple(results), n_resample)
+
+
+# ---------------------------------------------------------------------------- rows
+_EMPTY_ROW: dict[str, Any] = {
+    "selection": "",
+    "grasp_id": -1,
+    "success": False,
+    "failure_reason": "",
+    "hand_disp_m": float("nan"),
+    "plan_time_s": 0.0,
+    "rank_time_s": 0.0,
+    "m_a_start": 0,
+    "m_a_goal": 0,
+    "n_grasps": 0,
+    "n_feasible": 0,
+    "n_checks": 0,
+    "segment_times_s": "{}",
+    "error": "",
+}
+"""Value of each non-key record column before a trial fills it in."""
+
+
+def _row(key: TrialKey, **values: Any) -> dict[str, Any]:
+    """A record row in :data:`~graspbench.vocabulary.RECORD_COLUMNS` order."""
+    row = {**key.as_dict(), **{c: _EMPTY_ROW[c] for c in RECORD_COLUMNS if c not in KEY_COLUMNS}}
+    unknown = set(values) - set(row)
+    if unknown:
+        raise KeyError(f"not record columns: {', '.join(sorted(unknown))}")
+    row.update(values)
     return row
 
 
-def run_trial(settings: StudySettings, key: TrialKey) -> list[dict[str, Any]]:
-    """Run one trial and return one record row per selection rule."""
-    validate_key(key)
-    arm, b = _bench(settings, key)
-    inst = sample_instance(settings, key, arm, b)
-    rows = []
-    if inst is None:
-        for sel in settings.selections:
-            row = _base_row(key, len(b.grasps))
-            row.update(selection=sel, failure_reason="no_feasible_instance")
-            rows.append(row)
-        return rows
-    m_a_s, m_a_g = inst.start.m_a, inst.m_a_goal
-    rng = np.random.default_rng([key.seed, zlib.crc32(b"random-selection"), key.trial])
-    outcomes: dict[int, Outcome] = {}
-    for sel in settings.selections:
-        t0 = time.perf_counter()
-        g = metric.select(sel, m_a_s, m_a_g, b.m_g, rng=rng)
-        rank_extra = time.perf_counter() - t0
-        row = _base_row(key, len(b.grasps))
-        needs_goal = sel not in ("start", "random")
-        row.update(
-            selection=sel,
-            rank_time_s=inst.rank_time_start_s + (inst.rank_time_goal_s if needs_goal else 0.0) + rank_extra,
-            n_feasible=int(np.count_nonzero(m_a_s > 0)),
-        )
-        if g is None:
-            row.update(failure_reason="no_candidate")
-            rows.append(row)
-            continue
-        if g not in outcomes:
-            gi = int(inst.goal_index[g])
-            T_goal = inst.goal_options[gi] if gi >= 0 else None
-            b.world.set_fixture_pose(inst.T_world_fixture)
-            b.world.set_receiver_pose(inst.T_world_receiver)
-            outcomes[g] = b.planner.plan_task(
-                key.task,
-                inst.T_world_start,
-                T_goal,
-                b.T_oh[g],
-                b.preshapes[g],
-                inst.start.solutions(g),
-                seed=int(zlib.crc32(f"{key.seed}/{key.trial}/{g}".encode()) % (2**31 - 16)),
+def rows_of(result: TrialResult) -> list[dict[str, Any]]:
+    """The record rows of a trial: one per selection rule, in the settings' order."""
+    key, ranking = result.key, result.ranking
+    if ranking is None:
+        return [
+            _row(
+                key,
+                selection=s.selection,
+                n_grasps=result.n_grasps,
+                failure_reason=failure_reason("no_feasible_instance"),
             )
-        out = outcomes[g]
-        row.update(
-            grasp_id=int(g),
-            success=bool(out.success),
-            failure_reason=out.failure_reason,
-            hand_disp_m=float(out.hand_disp_m),
-            plan_time_s=float(out.plan_time_s),
-            m_a_start=int(m_a_s[g]),
-            m_a_goal=int(m_a_g[g]),
-            n_checks=int(out.n_checks),
-            segment_times_s=json.dumps(
-                {k: round(v, 6) for k, v in out.segment_times_s.items()}, sort_keys=True
-            ),
+            for s in result.selections
+        ]
+    rows = []
+    for s in result.selections:
+        common = {
+            "selection": s.selection,
+            "rank_time_s": s.rank_time_s,
+            "n_grasps": result.n_grasps,
+            "n_feasible": ranking.n_feasible,
+        }
+        if s.grasp_id is None or s.outcome is None:
+            rows.append(_row(key, **common, failure_reason=failure_reason("no_candidate")))
+            continue
+        g, out = s.grasp_id, s.outcome
+        rows.append(
+            _row(
+                key,
+                **common,
+                grasp_id=int(g),
+                success=bool(out.success),
+                failure_reason=out.failure_reason,
+                hand_disp_m=float(out.hand_disp_m),
+                plan_time_s=float(out.plan_time_s),
+                m_a_start=int(ranking.m_a_start[g]),
+                m_a_goal=int(ranking.m_a_goal[g]),
+                n_checks=int(out.n_checks),
+                segment_times_s=json.dumps(
+                    {k: round(v, 6) for k, v in out.segment_times_s.items()}, sort_keys=True
+                ),
+            )
         )
-        rows.append(row)
     return rows
+
+
+def run_trial(settings: StudySettings, key: TrialKey) -> list[dict[str, Any]]:
+    """Run one trial and return one record row per selection rule (the rows of :func:`trial_result`)."""
+    return rows_of(trial_result(settings, key))

@@ -21,71 +21,15 @@ import numpy as np
 import numpy.typing as npt
 
 from graspbench import spatial
-from graspbench.errors import ConfigError, UnknownNameError
-from graspbench.planning.ompl import PLANNERS, densify, plan
+from graspbench.errors import ConfigError
+from graspbench.planning.config import PlannerConfig
+from graspbench.planning.ompl import densify, plan
 from graspbench.robot.arm import Arm
 from graspbench.robot.ik_srs import psi_grid
+from graspbench.vocabulary import SEGMENTS, TASKS, failure_reason
 from graspbench.world.collision import CollisionChecker
 
-
-@dataclass(frozen=True)
-class PlannerConfig:
-    """Motion-planning settings of a task (lengths [m], angles [rad] unless noted).
-
-    Attributes:
-        name: OMPL geometric planner name (RRTConnect, RRT (the paper's), RRTstar, PRM, ...).
-        time_limit_s: Wall-time cap of each OMPL segment [s] (a safety net above max_checks).
-        max_checks: Budget of validity checks of each OMPL segment: the planning budget, a count
-            rather than a clock so that a timeout does not depend on the machine's speed
-            (ignored by PRM and PRMstar, whose budget is time_limit_s alone).
-        simplify: Shortcut the OMPL paths.
-        simplify_checks: Budget of validity checks of OMPL's path simplification: its limit, so
-            that the simplified path depends on the seed alone, not on the machine's speed.
-        simplify_time_s: Safety cap of the simplification [s], far above what the budget costs.
-        resolution: OMPL's motion-validation resolution (fraction of the space's extent).
-        validate_step_rad: Largest joint step of the final dense re-validation [rad].
-        pregrasp_distance: Stand-off of the pre-grasp and retreat poses along the approach axis.
-        lift_height: Height of the lift above the grasp and of the pre-place above the place pose.
-        psi_step_deg: Arm-angle grid of the goal-configuration search [deg].
-        max_goal_configs: Candidate goal configurations tried per stage before giving up.
-        pour_tilt_deg: Extra tilt of the poured object beyond the pouring pose, planned as a
-            straight tilt-and-back motion [deg]; 0 (the paper's task) ends at the pouring pose.
-        return_home: Plan the final motion back to the home configuration.
-    """
-
-    name: str = "RRTConnect"
-    time_limit_s: float = 30.0
-    simplify: bool = True
-    max_checks: int = 40000
-    simplify_checks: int = 2000
-    simplify_time_s: float = 10.0
-    resolution: float = 0.005
-    validate_step_rad: float = 0.02
-    pregrasp_distance: float = 0.10
-    lift_height: float = 0.10
-    psi_step_deg: float = 10.0
-    max_goal_configs: int = 8
-    pour_tilt_deg: float = 0.0
-    return_home: bool = True
-
-    def __post_init__(self) -> None:
-        names = {p.lower(): p for p in PLANNERS}
-        if self.name.lower() not in names:
-            raise UnknownNameError("planner", self.name, PLANNERS)
-        for name in ("time_limit_s", "simplify_time_s", "resolution", "validate_step_rad", "psi_step_deg"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ConfigError(f"planner.{name} must be positive, got {v}")
-        for name in ("pregrasp_distance", "lift_height", "pour_tilt_deg"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ConfigError(f"planner.{name} must be non-negative, got {v}")
-        if self.max_checks <= 0:
-            raise ConfigError(f"planner.max_checks must be positive, got {self.max_checks}")
-        if self.simplify_checks < 0:
-            raise ConfigError(f"planner.simplify_checks must be non-negative, got {self.simplify_checks}")
-        if self.max_goal_configs <= 0:
-            raise ConfigError(f"planner.max_goal_configs must be positive, got {self.max_goal_configs}")
+__all__ = ["Outcome", "PlannerConfig", "Segment", "TaskPlanner", "hand_path_length", "home_configuration"]
 
 
 @dataclass(frozen=True)
@@ -93,7 +37,7 @@ class Segment:
     """One planned piece of a task.
 
     Attributes:
-        name: Segment name (reach, approach, lift, transport, ...).
+        name: Segment name (:data:`~graspbench.vocabulary.SEGMENTS`: reach, approach, lift, ...).
         path: (n, 7) dense joint path [rad].
         held: Whether the object was held during the segment.
         planned: True if OMPL planned it, False for a straight joint-space interpolation.
@@ -105,6 +49,10 @@ class Segment:
     held: bool
     planned: bool
     time_s: float
+
+    def __post_init__(self) -> None:
+        if self.name not in SEGMENTS:
+            raise ConfigError(f"unknown segment {self.name!r}; segments are: {', '.join(SEGMENTS)}")
 
 
 @dataclass(frozen=True)
@@ -139,9 +87,22 @@ class Outcome:
 
 
 class _Fail(Exception):
-    def __init__(self, reason: str) -> None:
+    """A stage of the task failed; ``reason`` is the stored failure reason (checked by the vocabulary)."""
+
+    def __init__(self, name: str, segment: str | None = None) -> None:
+        reason = failure_reason(name, segment)
         super().__init__(reason)
         self.reason = reason
+
+
+_OMPL_REASONS = {
+    "timeout": "plan_timeout",
+    "approximate": "plan_timeout",
+    "invalid_path": "invalid_path",
+    "invalid_start": "invalid_start",
+    "invalid_goal": "invalid_goal",
+}
+"""Failure reason of a segment for each reason :func:`~graspbench.planning.ompl.plan` gives."""
 
 
 def hand_path_length(arm: Arm, path: npt.ArrayLike) -> float:
@@ -174,7 +135,7 @@ class TaskPlanner:
         self.q_home = np.asarray(q_home, dtype=float)
         self.psi = psi_grid(np.deg2rad(cfg.psi_step_deg))
         self.bounds = arm.joint_limits
-        self._planner_name = {p.lower(): p for p in PLANNERS}[cfg.name.lower()]
+        self._planner_name = cfg.ompl_name
         extent = float(np.linalg.norm(np.diff(self.bounds, axis=1)))
         self._extent = extent
         self._resolution = cfg.resolution
@@ -217,9 +178,7 @@ class TaskPlanner:
             if res.success or res.reason != "invalid_path":
                 break
         if not res.success:
-            raise _Fail(
-                f"{'plan_timeout' if res.reason in ('timeout', 'approximate') else res.reason}:{name}"
-            )
+            raise _Fail(_OMPL_REASONS[res.reason], name)
         return res.path
 
     def _link(self, name: str, qa: np.ndarray, qb: np.ndarray, seed: int) -> tuple[np.ndarray, bool]:
@@ -284,8 +243,8 @@ class TaskPlanner:
             q_grasp_candidates: (k, 7) collision-free IK solutions at the grasp (from m_a).
             seed: Seed of the OMPL segments.
         """
-        if task not in ("pick_place", "pour"):
-            raise ConfigError(f"task must be pick_place or pour, got {task!r}")
+        if task not in TASKS:
+            raise ConfigError(f"task must be {' or '.join(TASKS)}, got {task!r}")
         t0 = time.perf_counter()
         times: dict[str, float] = {}
         segments: list[Segment] = []

@@ -1,0 +1,62 @@
+"""Tables, tests, claims and plots of a study, from its records only (no simulator).
+
+Modules, each importing only those listed before it:
+
+- :mod:`~graspbench.report.stats`: Wilson intervals, the exact McNemar test.
+- :mod:`~graspbench.report.names`: display names and the paper's order of objects and receivers.
+- :mod:`~graspbench.report.records`: records checked and normalized once; summary per condition.
+- :mod:`~graspbench.report.paired`: McNemar tests between selections on the same trials.
+- :mod:`~graspbench.report.paper`: the paper's tables I–V beside its published figures.
+- :mod:`~graspbench.report.formats`: Markdown, LaTeX and long-CSV renderings of the tables.
+- :mod:`~graspbench.report.claims`: the paper's conclusions checked one by one.
+- :mod:`~graspbench.report.plots`: success and displacement / time figures.
+- :mod:`~graspbench.report.write`: :func:`write_report`, writing all of the above into a folder.
+"""
+
+from graspbench.report.claims import Claim, claims, claims_markdown
+from graspbench.report.formats import latex_escape, to_latex, to_long, to_markdown
+from graspbench.report.names import display_name
+from graspbench.report.paired import paired_tests, paired_tests_report
+from graspbench.report.paper import (
+    PaperTable,
+    load_paper_tables,
+    paper_tables,
+    table_all,
+    table_I,
+    table_II,
+    table_pour,
+)
+from graspbench.report.plots import plot_disp_time, plot_success_by_object
+from graspbench.report.records import Records, prepare_records, summary
+from graspbench.report.stats import McNemarResult, mcnemar_exact, wilson_interval
+from graspbench.report.write import REPORT_FILES, write_report
+
+__all__ = [
+    "REPORT_FILES",
+    "Claim",
+    "McNemarResult",
+    "PaperTable",
+    "Records",
+    "claims",
+    "claims_markdown",
+    "display_name",
+    "latex_escape",
+    "load_paper_tables",
+    "mcnemar_exact",
+    "paired_tests",
+    "paired_tests_report",
+    "paper_tables",
+    "plot_disp_time",
+    "plot_success_by_object",
+    "prepare_records",
+    "summary",
+    "table_I",
+    "table_II",
+    "table_all",
+    "table_pour",
+    "to_latex",
+    "to_long",
+    "to_markdown",
+    "wilson_interval",
+    "write_report",
+]

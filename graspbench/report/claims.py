@@ -22,8 +22,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from graspbench.report.names import DASH, display_name
+from graspbench.report.paired import paired_tests
+from graspbench.report.records import GROUP_KEYS, PAIR_KEYS, Records, prepare_records
 from graspbench.report.stats import wilson_interval
-from graspbench.report.tables import DASH, GROUP_KEYS, PAIR_KEYS, display_name, paired_tests, prepare_records
 
 
 @dataclass(frozen=True)
@@ -86,12 +88,12 @@ class _Success:
         )
 
 
-def _success(df: pd.DataFrame, a: str, b: str, alpha: float) -> _Success | None:
-    pooled = paired_tests(df, pairs=[(a, b)], by=())
+def _success(rec: Records, a: str, b: str, alpha: float) -> _Success | None:
+    pooled = paired_tests(rec, pairs=[(a, b)], by=())
     if pooled.empty:
         return None
     row = pooled.iloc[0]
-    per = paired_tests(df, pairs=[(a, b)], by=GROUP_KEYS)
+    per = paired_tests(rec, pairs=[(a, b)], by=GROUP_KEYS)
     b_sig = int(((per["p_value"] < alpha) & (per["b01"] > per["b10"])).sum())
     return _Success(
         a=a,
@@ -133,7 +135,8 @@ class _Metric:
         )
 
 
-def _metric(df: pd.DataFrame, a: str, b: str, metric: str) -> _Metric | None:
+def _metric(rec: Records, a: str, b: str, metric: str) -> _Metric | None:
+    df = rec.frame
     ok = df[df["success"]]
     sa, sb = ok[ok["selection"] == a], ok[ok["selection"] == b]
     if sa.empty or sb.empty:
@@ -178,20 +181,20 @@ RULE_SHORTER = (
 )
 
 
-def claims(records: pd.DataFrame, alpha: float = 0.05, min_pairs: int = 10) -> list[Claim]:
+def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int = 10) -> list[Claim]:
     """Check the paper's conclusions against ``records``.
 
     Args:
-        records: One row per trial × selection.
+        records: Raw or prepared records (one row per trial × selection).
         alpha: Significance level of every test.
         min_pairs: Fewest paired trials per comparison to decide a claim.
 
     Returns:
         Claims C1–C9 in order (see the module docstring for the rules).
     """
-    df = prepare_records(records)
-    pap = df[df["task"] == "pick_place"]
-    pour = df[df["task"] == "pour"]
+    rec = prepare_records(records)
+    pap = rec.select(task="pick_place")
+    pour = rec.select(task="pour")
     beats = RULE_BEATS.format(alpha=alpha)
     same = RULE_SAME.format(alpha=alpha)
     shorter = RULE_SHORTER.format(alpha=alpha)
@@ -266,11 +269,13 @@ def claims(records: pd.DataFrame, alpha: float = 0.05, min_pairs: int = 10) -> l
     # C8: Metric-based selections beat random.
     text = "Any metric-based selection (start, goal, avg) succeeds more often than a random feasible grasp."
     comparisons = []
-    for task, part in df.groupby("task", sort=False):
-        if "random" not in set(part["selection"]):
+    for task in dict.fromkeys(rec.frame["task"]):
+        part = rec.select(task=task)
+        present = set(part.frame["selection"])
+        if "random" not in present:
             continue
         for sel in ("start", "goal", "avg"):
-            if sel in set(part["selection"]):
+            if sel in present:
                 comparisons.append((str(task), _success(part, sel, "random", alpha)))
     rule = f"every task and metric selection present: {beats}"
     if not comparisons or not _enough_success([c for _, c in comparisons], min_pairs):
@@ -302,9 +307,9 @@ def _metric_claim(
     return Claim(key, text, all(_shorter(m, alpha) for m in done), ". ".join(m.text() for m in done), rule)
 
 
-def _per_receiver(pour: pd.DataFrame) -> str:
+def _per_receiver(pour: Records) -> str:
     parts = []
-    for receiver, g in pour.groupby("receiver", sort=False):
+    for receiver, g in pour.frame.groupby("receiver", sort=False):
         rates = g.groupby("selection")["success"].mean()
         shown = ", ".join(f"{s} {100 * rates[s]:.1f}%" for s in ("start", "goal", "avg") if s in rates.index)
         best = all(rates.get("start", -1.0) >= rates[s] for s in ("goal", "avg") if s in rates.index)

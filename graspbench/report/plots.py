@@ -10,21 +10,15 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from graspbench.fileio import atomic_write
-from graspbench.report.tables import (
-    GROUP_KEYS,
-    POUR_TABLES,
-    SELECTIONS,
-    TASKS,
-    display_name,
-    group_sort_key,
-    load_paper_tables,
-    prepare_records,
-    summary,
-)
+from graspbench.report.names import display_name, group_sort_key, ordered
+from graspbench.report.paper import load_paper_tables, paper_value
+from graspbench.report.records import GROUP_KEYS, Records, prepare_records
+from graspbench.vocabulary import SELECTIONS, TASKS
 
 COLORS: dict[str, str] = {
     "start": "tab:orange",
@@ -42,33 +36,15 @@ def _save(fig: Figure, path: Path) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=120, bbox_inches="tight"))
 
 
-def _paper_value(paper: pd.DataFrame, row: pd.Series, metric: str) -> float:
-    """The paper's figure for one summary row (NaN if the paper has none)."""
-    if row["task"] == "pick_place":
-        if row["variant"] != "on_table":
-            return np.nan
-        table, sel = ("II", "worst") if row["selection"] == "worst" else ("I", row["selection"])
-    else:
-        table, sel = POUR_TABLES.get(row["receiver"], ""), row["selection"]
-    hit = paper[
-        (paper["table"] == table)
-        & (paper["object"] == row["object"])
-        & (paper["receiver"] == row["receiver"])
-        & (paper["selection"] == sel)
-    ]
-    return float(hit.iloc[0][metric]) if not hit.empty else np.nan
-
-
 def _selections(summ: pd.DataFrame) -> list[str]:
-    present = set(summ["selection"])
-    return [s for s in SELECTIONS if s in present] + sorted(present - set(SELECTIONS))
+    return ordered(list(summ["selection"]), SELECTIONS)
 
 
-def _empty_panel(ax: object, title: str) -> None:
-    ax.set_title(title)  # type: ignore[attr-defined]
-    ax.text(0.5, 0.5, "no records", ha="center", va="center", transform=ax.transAxes)  # type: ignore[attr-defined]
-    ax.set_xticks([])  # type: ignore[attr-defined]
-    ax.set_yticks([])  # type: ignore[attr-defined]
+def _empty_panel(ax: Axes, title: str) -> None:
+    ax.set_title(title)
+    ax.text(0.5, 0.5, "no records", ha="center", va="center", transform=ax.transAxes)
+    ax.set_xticks([])
+    ax.set_yticks([])
 
 
 def _group_label(key: tuple[str, ...], variants: int) -> str:
@@ -79,11 +55,13 @@ def _group_label(key: tuple[str, ...], variants: int) -> str:
     return f"{label}\n({variant})" if variants > 1 else label
 
 
-def plot_success_by_object(records: pd.DataFrame, path: Path, paper: pd.DataFrame | None = None) -> Path:
+def plot_success_by_object(
+    records: pd.DataFrame | Records, path: Path, paper: pd.DataFrame | None = None
+) -> Path:
     """Success rate with Wilson 95% intervals per object and selection; one panel per task.
 
     Args:
-        records: One row per trial × selection.
+        records: Raw or prepared records.
         path: PNG file to write.
         paper: Published figures; loaded by default.
 
@@ -91,7 +69,7 @@ def plot_success_by_object(records: pd.DataFrame, path: Path, paper: pd.DataFram
         ``path``.
     """
     paper = load_paper_tables() if paper is None else paper
-    summ = summary(prepare_records(records))
+    summ = prepare_records(records).summary
     tasks = [t for t in TASKS if t in set(summ["task"])] or list(TASKS)
     sizes = [max(1, summ[summ["task"] == t][list(GROUP_KEYS)].drop_duplicates().shape[0]) for t in tasks]
     fig = Figure(figsize=(max(6.0, 1.1 * sum(sizes) + 2.0), 4.2))
@@ -124,7 +102,7 @@ def plot_success_by_object(records: pd.DataFrame, path: Path, paper: pd.DataFram
                 y.append(row["success_rate"])
                 lo.append(row["success_rate"] - row["success_low"])
                 hi.append(row["success_high"] - row["success_rate"])
-                ref.append(_paper_value(paper, row, "success"))
+                ref.append(paper_value(paper, row, "success"))
             ax.errorbar(
                 x, y, yerr=[lo, hi], fmt="o", color=COLORS.get(sel, "tab:purple"), capsize=3, label=sel
             )
@@ -143,13 +121,13 @@ def plot_success_by_object(records: pd.DataFrame, path: Path, paper: pd.DataFram
     return _save(fig, path)
 
 
-def plot_disp_time(records: pd.DataFrame, path: Path, paper: pd.DataFrame | None = None) -> Path:
+def plot_disp_time(records: pd.DataFrame | Records, path: Path, paper: pd.DataFrame | None = None) -> Path:
     """Hand displacement and plan time per selection over successful trials (box plots); one column per task.
 
     Our means are white dots; the paper's mean over the same objects (and receivers) black diamonds.
 
     Args:
-        records: One row per trial × selection.
+        records: Raw or prepared records.
         path: PNG file to write.
         paper: Published figures; loaded by default.
 
@@ -157,8 +135,8 @@ def plot_disp_time(records: pd.DataFrame, path: Path, paper: pd.DataFrame | None
         ``path``.
     """
     paper = load_paper_tables() if paper is None else paper
-    df = prepare_records(records)
-    summ = summary(df)
+    rec = prepare_records(records)
+    df, summ = rec.frame, rec.summary
     ok = df[df["success"]]
     tasks = [t for t in TASKS if t in set(df["task"])] or list(TASKS)
     metrics = [("hand_disp_m", "hand displacement [m]"), ("plan_time_s", "plan time [s]")]
@@ -195,7 +173,7 @@ def plot_disp_time(records: pd.DataFrame, path: Path, paper: pd.DataFrame | None
             refs = []
             for sel in sels:
                 rows = part_summ[part_summ["selection"] == sel]
-                vals = np.array([_paper_value(paper, row, metric) for _, row in rows.iterrows()], dtype=float)
+                vals = np.array([paper_value(paper, row, metric) for _, row in rows.iterrows()], dtype=float)
                 refs.append(float(np.mean(vals[np.isfinite(vals)])) if np.isfinite(vals).any() else np.nan)
             if np.isfinite(refs).any():
                 ax.plot(positions, refs, label="paper", **PAPER_MARKER)

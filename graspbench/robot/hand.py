@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -153,14 +152,14 @@ def aperture_of(model: mujoco.MjModel, data: mujoco.MjData, prefix: str = "") ->
         Distance [m] between the thumb pad site and the midpoint of the two finger pad sites,
         perpendicular to the approach axis (z axis of ``grasp_site``).
     """
-    p1, p2, pt = (_site(model, data, prefix + name).xpos for name in HAND_TIP_SITES)
-    z = _site(model, data, prefix + "grasp_site").xmat.reshape(3, 3)[:, 2]
+    p1, p2, pt = (data.site_xpos[_site_id(model, prefix + name)] for name in HAND_TIP_SITES)
+    z = data.site_xmat[_site_id(model, prefix + "grasp_site")].reshape(3, 3)[:, 2]
     v = 0.5 * (p1 + p2) - pt
     return float(np.linalg.norm(v - np.dot(v, z) * z))
 
 
-def _site(model: mujoco.MjModel, data: mujoco.MjData, name: str) -> Any:
+def _site_id(model: mujoco.MjModel, name: str) -> int:
     try:
-        return data.site(name)
+        return int(model.site(name).id)
     except KeyError as exc:
         raise UnknownNameError("site", name, (model.site(i).name for i in range(model.nsite))) from exc

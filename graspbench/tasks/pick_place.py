@@ -10,33 +10,33 @@ keeping the first at which the grasp is feasible.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
 from graspbench import spatial
 from graspbench.errors import ConfigError, UnknownNameError
+from graspbench.tasks.sampling import SamplingRegion, TaskInstance, upright_pose
+from graspbench.vocabulary import VARIANTS
+from graspbench.world.scene import SceneConfig
 
-VARIANTS = ("on_table", "on_box", "in_box")
+__all__ = [
+    "FIXTURE_OF_VARIANT",
+    "GOAL_CLEARANCE",
+    "PickPlaceConfig",
+    "fixture_radius",
+    "goal_pose_options",
+    "referential_yaw",
+    "sample_pick_place",
+    "yaw_offsets",
+]
 
+FIXTURE_OF_VARIANT: dict[str, str] = {"on_table": "none", "on_box": "box", "in_box": "open_box"}
+"""The fixture (:data:`~graspbench.world.scene.FIXTURES`) each pick-and-place variant needs in the world."""
 
-def validate_sampling(
-    section: str, region_x: tuple[float, float], region_y: tuple[float, float], max_resample: int
-) -> None:
-    """Check a task's sampling region (min, max) pairs [m] and its resample count.
-
-    Raises:
-        ConfigError: naming ``section`` (e.g. ``task.pour``) and the bad key.
-    """
-    for name, (lo, hi) in (("region_x", region_x), ("region_y", region_y)):
-        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-            raise ConfigError(f"{section}.{name} must be (min, max) with min < max, got {(lo, hi)}")
-    if max_resample <= 0:
-        raise ConfigError(f"{section}.max_resample must be positive, got {max_resample}")
-
-
-FIXTURE_OF_VARIANT = {"on_table": "none", "on_box": "box", "in_box": "open_box"}
+GOAL_CLEARANCE = 0.02
+"""Gap [m] kept between the object at its start and the footprint of the goal's fixture."""
 
 
 def referential_yaw(shoulder: npt.ArrayLike, p_start: npt.ArrayLike, p_goal: npt.ArrayLike) -> float:
@@ -76,37 +76,89 @@ def goal_pose_options(
 
 @dataclass(frozen=True)
 class PickPlaceConfig:
-    """Sampling of pick-and-place instances (lengths [m], angles [rad]).
+    """Sampling of pick-and-place instances.
 
     Attributes:
-        variant: on_table | on_box | in_box.
-        region_x: (min, max) world x of start and goal positions.
-        region_y: (min, max) world y of start and goal positions.
-        min_separation: Minimum horizontal distance between start and goal.
-        edge_margin: Minimum distance of an object's centre from the table's edges.
-        goal_yaw_steps: N of Algorithm 1.
-        max_resample: Draws allowed to find an instance whose start has a feasible grasp.
+        region: Where start and goal positions are drawn (:class:`~graspbench.tasks.sampling.SamplingRegion`).
+        goal_yaw_steps: N of Algorithm 1 (yaw offsets γ·i/N, i = 0..N).
     """
 
-    variant: str = "on_table"
-    region_x: tuple[float, float] = (0.35, 0.80)
-    region_y: tuple[float, float] = (-0.70, 0.15)
-    min_separation: float = 0.20
-    edge_margin: float = 0.08
+    region: SamplingRegion = field(default_factory=SamplingRegion)
     goal_yaw_steps: int = 8
-    max_resample: int = 50
 
     def __post_init__(self) -> None:
-        if self.variant not in VARIANTS:
-            raise UnknownNameError("pick-and-place variant", self.variant, VARIANTS)
-        yaw_offsets(0.0, self.goal_yaw_steps)
-        validate_sampling("task.pick_place", self.region_x, self.region_y, self.max_resample)
-        if not (self.min_separation >= 0 and self.edge_margin >= 0):
+        if not isinstance(self.region, SamplingRegion):
             raise ConfigError(
-                "task.pick_place.min_separation and task.pick_place.edge_margin must be non-negative"
+                f"task.pick_place.region must be a SamplingRegion, got {type(self.region).__name__}"
             )
+        yaw_offsets(0.0, self.goal_yaw_steps)
 
-    @property
-    def fixture(self) -> str:
-        """The fixture the variant needs in the world."""
-        return FIXTURE_OF_VARIANT[self.variant]
+
+def fixture_radius(fixture: str, scene: SceneConfig) -> float:
+    """Radius [m] of a fixture's footprint about its centre (0 for ``none``).
+
+    Raises:
+        UnknownNameError: for a fixture other than none, box, open_box.
+    """
+    if fixture == "none":
+        return 0.0
+    if fixture == "box":
+        return float(np.hypot(*scene.box_half_extents[:2]))
+    if fixture == "open_box":
+        return float(np.hypot(*scene.open_box_inner[:2])) + scene.open_box_wall
+    raise UnknownNameError("fixture", fixture, ("none", "box", "open_box"))
+
+
+def sample_pick_place(
+    rng: np.random.Generator,
+    cfg: PickPlaceConfig,
+    variant: str,
+    scene: SceneConfig,
+    object_radius: float,
+    shoulder: npt.ArrayLike,
+) -> TaskInstance | None:
+    """Draw one pick-and-place instance: start pose, goal position, fixture pose, goal options.
+
+    Draws, in this order: the start position and yaw; the goal position, at least the region's
+    separation (and the fixture's footprint) away from the start; the fixture's yaw when the
+    variant has one. The goal options are Algorithm 1's, from the start's yaw towards γ.
+
+    Args:
+        rng: The trial's generator.
+        cfg: Sampling settings.
+        variant: ``on_table``, ``on_box`` or ``in_box``.
+        scene: The workcell (table top, box sizes).
+        object_radius: Footprint radius of the object [m].
+        shoulder: World position (3,) of the arm's shoulder [m] (γ is measured from it).
+
+    Returns:
+        The instance, or ``None`` if no goal position far enough from the start was drawn.
+
+    Raises:
+        UnknownNameError: for an unknown variant.
+    """
+    if variant not in FIXTURE_OF_VARIANT:
+        raise UnknownNameError("pick-and-place variant", variant, VARIANTS["pick_place"])
+    fixture = FIXTURE_OF_VARIANT[variant]
+    region = cfg.region
+    z_table = scene.table_top_z + scene.clearance
+    xy_s = region.draw_point(rng, scene, object_radius)
+    T_s = upright_pose(xy_s, rng.uniform(-np.pi, np.pi), z_table)
+    fixture_r = fixture_radius(fixture, scene)
+    xy_g = region.draw_apart(
+        rng, scene, xy_s, max(object_radius, fixture_r), fixture_r + object_radius + GOAL_CLEARANCE
+    )
+    if xy_g is None:
+        return None
+    T_fix = None
+    z_goal = z_table
+    if fixture == "box":
+        T_fix = upright_pose(xy_g, rng.uniform(-np.pi, np.pi), scene.table_top_z)
+        z_goal = scene.table_top_z + 2 * scene.box_half_extents[2] + scene.clearance
+    elif fixture == "open_box":
+        T_fix = upright_pose(xy_g, rng.uniform(-np.pi, np.pi), scene.table_top_z)
+        z_goal = scene.table_top_z + scene.open_box_wall + scene.clearance
+    p_goal = np.array([xy_g[0], xy_g[1], z_goal])
+    gamma = referential_yaw(shoulder, T_s[:3, 3], p_goal)
+    options = goal_pose_options(T_s, p_goal, gamma, cfg.goal_yaw_steps)
+    return TaskInstance("pick_place", T_s, options, p_goal=p_goal, T_world_fixture=T_fix)

@@ -17,17 +17,29 @@ plane, which fixes P's roll; the grasps around P's axis provide the hand's varie
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
 from graspbench import spatial
-from graspbench.errors import ConfigError, UnknownNameError
-from graspbench.tasks.pick_place import validate_sampling
+from graspbench.errors import ConfigError
+from graspbench.tasks.sampling import SamplingRegion, TaskInstance, upright_pose
+from graspbench.world.objects import ObjectModel
+from graspbench.world.scene import SceneConfig
 
-POURED = ("pringles", "white_cup", "soft_scrub")
-RECEIVERS = ("red_cup", "red_plate", "red_bowl")
+__all__ = [
+    "DEFAULT_TILTS",
+    "RECEIVER_CLEARANCE",
+    "PourConfig",
+    "pour_poses",
+    "pour_radius",
+    "sample_pour",
+]
+
+RECEIVER_CLEARANCE = 0.05
+"""Gap [m] kept between the footprints of the poured object at its start and of the receiver."""
+
 DEFAULT_TILTS = (0.0, float(np.deg2rad(15.0)), float(np.deg2rad(30.0)))
 """Tilts of the poured object's main axis below the horizontal [rad]."""
 
@@ -115,34 +127,28 @@ def pour_poses(
 
 @dataclass(frozen=True)
 class PourConfig:
-    """Sampling of pouring instances (lengths [m], angles [rad]).
+    """Sampling of pouring instances and Algorithm 3's goal guesses.
 
     Attributes:
-        receiver: Receiver object name.
-        region_x / region_y: World (min, max) of start and receiver positions.
-        min_separation: Minimum horizontal distance between the poured object and the receiver.
-        edge_margin: Minimum distance of an object's centre from the table's edges.
-        n_guesses: N of Algorithm 3.
+        region: Where the poured object's start and the receiver are drawn
+            (:class:`~graspbench.tasks.sampling.SamplingRegion`).
+        n_guesses: N of Algorithm 3 (angles around the receiver).
         tilts_deg: Tilts of the poured object's main axis below the horizontal [deg].
         rolls_deg: Rotations of the poured object about its main axis tried at each pose [deg].
         delta: Height of the opening over the receiver's rim [m].
-        max_resample: Draws allowed to find an instance whose start has a feasible grasp.
     """
 
-    receiver: str = "red_cup"
-    region_x: tuple[float, float] = (0.35, 0.80)
-    region_y: tuple[float, float] = (-0.70, 0.15)
-    min_separation: float = 0.25
-    edge_margin: float = 0.10
+    region: SamplingRegion = field(
+        default_factory=lambda: SamplingRegion(min_separation=0.25, edge_margin=0.10)
+    )
     n_guesses: int = 16
     tilts_deg: tuple[float, ...] = (0.0, 15.0, 30.0)
     rolls_deg: tuple[float, ...] = (0.0, 90.0, 180.0, 270.0)
     delta: float = 0.03
-    max_resample: int = 50
 
     def __post_init__(self) -> None:
-        if self.receiver not in RECEIVERS:
-            raise UnknownNameError("receiver", self.receiver, RECEIVERS)
+        if not isinstance(self.region, SamplingRegion):
+            raise ConfigError(f"task.pour.region must be a SamplingRegion, got {type(self.region).__name__}")
         if int(self.n_guesses) != self.n_guesses or self.n_guesses <= 0:
             raise ConfigError(f"task.pour.n_guesses (N) must be a positive integer, got {self.n_guesses}")
         t = np.asarray(self.tilts_deg, dtype=float)
@@ -153,10 +159,8 @@ class PourConfig:
             raise ConfigError(
                 f"task.pour.rolls_deg must be one or more finite angles, got {list(self.rolls_deg)}"
             )
-        validate_sampling("task.pour", self.region_x, self.region_y, self.max_resample)
-        for name in ("min_separation", "edge_margin", "delta"):
-            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ConfigError(f"task.pour.{name} must be non-negative, got {getattr(self, name)}")
+        if not (np.isfinite(self.delta) and self.delta >= 0):
+            raise ConfigError(f"task.pour.delta must be non-negative, got {self.delta}")
 
     @property
     def rolls(self) -> np.ndarray:
@@ -167,3 +171,55 @@ class PourConfig:
     def tilts(self) -> np.ndarray:
         """Tilts in [rad]."""
         return np.deg2rad(np.asarray(self.tilts_deg, dtype=float))
+
+
+def sample_pour(
+    rng: np.random.Generator,
+    cfg: PourConfig,
+    scene: SceneConfig,
+    poured: ObjectModel,
+    receiver: ObjectModel,
+    shoulder: npt.ArrayLike,
+) -> TaskInstance | None:
+    """Draw one pouring instance: the poured object's start pose, the receiver's pose, goal options.
+
+    Draws, in this order: the start position and yaw; the receiver's position, at least the
+    region's separation (and both footprints) away from the start; the receiver's yaw. The goal
+    options are Algorithm 3's poses around the receiver, those nearest the shoulder (on the robot's
+    side of the receiver) first.
+
+    Args:
+        rng: The trial's generator.
+        cfg: Sampling and goal-guess settings.
+        scene: The workcell (table top).
+        poured: The poured object (radius, height).
+        receiver: The receiving object (radius, height).
+        shoulder: World position (3,) of the arm's shoulder [m].
+
+    Returns:
+        The instance, or ``None`` if no receiver position far enough from the start was drawn.
+    """
+    region = cfg.region
+    z_table = scene.table_top_z + scene.clearance
+    xy_s = region.draw_point(rng, scene, poured.radius)
+    T_s = upright_pose(xy_s, rng.uniform(-np.pi, np.pi), z_table)
+    xy_r = region.draw_apart(
+        rng, scene, xy_s, receiver.radius, receiver.radius + poured.radius + RECEIVER_CLEARANCE
+    )
+    if xy_r is None:
+        return None
+    T_rec = upright_pose(xy_r, rng.uniform(-np.pi, np.pi), z_table)
+    options, _, _ = pour_poses(
+        T_rec[:3, 3],
+        receiver.radius,
+        receiver.height,
+        poured.radius,
+        poured.height,
+        cfg.n_guesses,
+        cfg.tilts,
+        cfg.delta,
+        cfg.rolls,
+    )
+    d = np.linalg.norm(options[:, :3, 3] - np.asarray(shoulder, dtype=float), axis=1)
+    options = options[np.argsort(d, kind="stable")]
+    return TaskInstance("pour", T_s, options, T_world_receiver=T_rec)

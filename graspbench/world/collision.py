@@ -17,7 +17,8 @@ import numpy as np
 import numpy.typing as npt
 
 from graspbench.errors import ConfigError
-from graspbench.world.scene import N_ARM, World
+from graspbench.robot.arm import N_ARM
+from graspbench.world.scene import World
 
 
 class CollisionChecker:

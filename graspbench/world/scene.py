@@ -22,16 +22,41 @@ import numpy.typing as npt
 
 from graspbench import spatial
 from graspbench.errors import AssetError, ConfigError, UnknownNameError
-from graspbench.paths import lwa4_dir
-from graspbench.world.objects import ObjectModel, add_object_geoms, load_object
+from graspbench.robot.arm import (
+    ARMS,
+    DEFAULT_MOUNT_POS,
+    DEFAULT_MOUNT_RPY,
+    N_ARM,
+    arm_joint_ids,
+    robot_spec,
+    shoulder_point,
+    srs_geometry_from_model,
+)
+from graspbench.world.catalog import load_object
+from graspbench.world.object_geoms import add_object_geoms
+from graspbench.world.objects import ObjectModel
+
+__all__ = [
+    "ENV_BITS",
+    "FIXTURES",
+    "N_ARM",
+    "PARK_POS",
+    "ROBOT_BITS",
+    "SceneConfig",
+    "World",
+    "WorldSpec",
+    "build_spec",
+]
 
 ROBOT_BITS = (1, 1)
+"""(contype, conaffinity) of the robot's geoms and of the held object."""
 ENV_BITS = (2, 1)
-N_ARM = 7
+"""(contype, conaffinity) of the environment's geoms: they never collide with each other."""
 PARK_POS = np.array([0.0, 0.0, -10.0])
 """Where bodies that are absent from the current instance wait (far below the floor) [m]."""
 
 FIXTURES = ("none", "box", "open_box")
+"""Fixture kinds of a world: none, a closed box (``on_box`` goals), an open box (``in_box`` goals)."""
 
 
 @dataclass(frozen=True)
@@ -39,8 +64,10 @@ class SceneConfig:
     """Geometry of the workcell, all lengths in [m] and angles in [rad].
 
     Attributes:
-        mount_pos: Position of the arm's ``base`` body in the world (the paper's right arm).
-        mount_rpy: Orientation of ``base`` (URDF roll-pitch-yaw); the default points joint 1 along -y.
+        mount_pos: Position of the arm's ``base`` body in the world (default: the robot's
+            :data:`~graspbench.robot.arm.DEFAULT_MOUNT_POS`, the paper's right arm).
+        mount_rpy: Orientation of ``base`` (URDF roll-pitch-yaw); the default
+            (:data:`~graspbench.robot.arm.DEFAULT_MOUNT_RPY`) points joint 1 along -y.
         table_center: (x, y) of the table top's centre.
         table_size: (length along x, width along y) of the table top.
         table_height: Height of the table top above the floor.
@@ -54,8 +81,8 @@ class SceneConfig:
             grasped object at its start pose does not count as touching the table.
     """
 
-    mount_pos: tuple[float, float, float] = (0.0, -0.10, 1.02)
-    mount_rpy: tuple[float, float, float] = (-np.pi / 2, 0.0, np.pi)
+    mount_pos: tuple[float, float, float] = DEFAULT_MOUNT_POS
+    mount_rpy: tuple[float, float, float] = DEFAULT_MOUNT_RPY
     table_center: tuple[float, float] = (0.60, -0.20)
     table_size: tuple[float, float] = (0.70, 1.20)
     table_height: float = 0.72
@@ -100,16 +127,27 @@ class SceneConfig:
 
 @dataclass(frozen=True)
 class WorldSpec:
-    """What a compiled world contains besides the robot and the table."""
+    """What a compiled world contains besides the table.
+
+    Attributes:
+        object: Catalog name of the manipulated object.
+        fixture: One of :data:`FIXTURES`.
+        receiver: Catalog name of the pouring receiver, or ``None``.
+        scene: Workcell geometry (mounting pose of the arm included).
+        robot: Registered arm name (:data:`~graspbench.robot.arm.ARMS`).
+    """
 
     object: str
     fixture: str = "none"
     receiver: str | None = None
     scene: SceneConfig = field(default_factory=SceneConfig)
+    robot: str = "lwa4"
 
     def __post_init__(self) -> None:
         if self.fixture not in FIXTURES:
             raise UnknownNameError("fixture", self.fixture, FIXTURES)
+        if self.robot not in ARMS:
+            raise UnknownNameError("arm", self.robot, ARMS)
 
 
 def _set_bits(geom: mujoco.MjsGeom, bits: tuple[int, int]) -> None:
@@ -131,36 +169,19 @@ def _add_box(
     return g
 
 
-def _load_robot() -> mujoco.MjSpec:
-    path = lwa4_dir() / "lwa4.xml"
-    if not path.is_file():
-        raise AssetError(f"robot model not found: {path}")
-    try:
-        return mujoco.MjSpec.from_file(str(path))
-    except Exception as exc:  # MuJoCo raises ValueError with a multi-line parser message.
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise AssetError(f"malformed robot MJCF {path}: {first}") from exc
-
-
-def mounted_robot_spec(scene: SceneConfig) -> mujoco.MjSpec:
-    """The robot's MjSpec with its ``base`` body moved to the scene's mount pose."""
-    spec = _load_robot()
-    base = spec.body("base")
-    if base is None:
-        raise AssetError("robot model has no body named 'base'")
-    base.pos = list(scene.mount_pos)
-    base.quat = list(spatial.R_to_quat(spatial.rpy_to_R(*scene.mount_rpy)))
-    return spec
-
-
 def build_spec(world: WorldSpec) -> mujoco.MjSpec:
-    """The MjSpec of a task scene (not yet compiled)."""
+    """The MjSpec of a task scene (not yet compiled).
+
+    The robot's own spec (:func:`~graspbench.robot.arm.robot_spec`, base at the scene's mounting
+    pose) is the scene: the workcell is added around it rather than the robot attached into a
+    new spec, so the scene keeps the robot's ``<option>`` (integrator, timestep) and MuJoCo has
+    no attach conflict to warn about.
+    """
     sc = world.scene
     obj = load_object(world.object)
     receiver = load_object(world.receiver) if world.receiver else None
 
-    # The robot's own spec is the scene: mount its base, then add the workcell around it.
-    spec = mounted_robot_spec(sc)
+    spec = robot_spec(world.robot, sc.T_world_base)
     spec.modelname = f"lwa4_{world.object}"
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
@@ -271,11 +292,21 @@ def _subtree_names(body: mujoco.MjsBody) -> set[str]:
 class World:
     """A compiled task scene with handles to the parts that change between trials.
 
+    Forward and inverse kinematics are the arm's (:class:`~graspbench.robot.arm.Arm`, loaded with
+    the same mounting pose): the world holds the scene, its movable parts and the held object.
+
     Attributes:
         spec: The world description it was compiled from.
+        mjspec: The MjSpec it was compiled from.
         model: The compiled MjModel (its held-object fields are edited at run time).
         data: An MjData for single queries.
         version: Incremented whenever a model field is edited, so batched users can refresh.
+        object_model: The manipulated catalog object.
+        receiver_model: The pouring receiver, or ``None``.
+        joint_limits: (7, 2) lower/upper arm joint limits [rad].
+        T_world_base: Pose (4, 4) of the arm's base in the world [m].
+        shoulder_point: World position [m] of the arm's shoulder, computed by the arm model.
+        held: True while the object is held (see :meth:`attach`).
     """
 
     def __init__(self, world: WorldSpec) -> None:
@@ -293,13 +324,11 @@ class World:
         self.object_model: ObjectModel = load_object(world.object)
         self.receiver_model: ObjectModel | None = load_object(world.receiver) if world.receiver else None
 
-        self.arm_joint_ids = np.array([m.joint(f"joint{i}").id for i in range(1, N_ARM + 1)])
+        self.arm_joint_ids = arm_joint_ids(m)
         self.arm_qpos_adr = m.jnt_qposadr[self.arm_joint_ids]
         hinge = [j for j in range(m.njnt) if j not in set(self.arm_joint_ids.tolist())]
         self.hand_joint_ids = np.array(hinge, dtype=int)
         self.hand_qpos_adr = m.jnt_qposadr[self.hand_joint_ids] if hinge else np.zeros(0, int)
-        if not np.array_equal(self.arm_qpos_adr, np.arange(N_ARM)):
-            raise AssetError("arm joints joint1..joint7 must be the first 7 qpos entries")
         self.joint_limits = m.jnt_range[self.arm_joint_ids].copy()
         self.grasp_site_id = m.site("grasp_site").id
         self.attachment_site_id = m.site("attachment_site").id
@@ -326,9 +355,7 @@ class World:
         )
         mujoco.mj_kinematics(m, self.data)
         self.T_world_base = self.body_pose(self.base_body_id)
-        self.shoulder_point = (
-            self.T_world_base[:3, :3] @ np.array([0.0, 0.0, 0.240]) + self.T_world_base[:3, 3]
-        )
+        self.shoulder_point = shoulder_point(self.T_world_base, srs_geometry_from_model(m))
         self.detach()
         self.hide_object()
 
@@ -369,10 +396,6 @@ class World:
                 return
             raise ConfigError(f"world for {self.spec.object!r} was built without a receiver")
         self._set_mocap(self.receiver_mocap, T_world_receiver)
-
-    def mocap_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Copies of the mocap positions and quaternions (for batched evaluation)."""
-        return self.data.mocap_pos.copy(), self.data.mocap_quat.copy()
 
     def object_collides(self, T_world_object: npt.ArrayLike) -> bool:
         """True if the object at this pose would touch the environment (table, fixture, receiver).
@@ -452,11 +475,3 @@ class World:
     def q_hand(self) -> np.ndarray:
         """The current finger joint values."""
         return self.data.qpos[self.hand_qpos_adr].copy()
-
-    def fk(self, q: npt.ArrayLike, site: str = "grasp_site") -> np.ndarray:
-        """World pose of a site (``grasp_site`` by default) at arm configuration ``q`` (7,) [rad]."""
-        q = np.asarray(q, dtype=float)
-        self.data.qpos[:N_ARM] = q
-        mujoco.mj_kinematics(self.model, self.data)
-        sid = self.grasp_site_id if site == "grasp_site" else self.model.site(site).id
-        return spatial.make_T(self.data.site_xmat[sid].reshape(3, 3), self.data.site_xpos[sid])

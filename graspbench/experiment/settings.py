@@ -1,0 +1,74 @@
+"""The settings of a study: everything a trial depends on besides its key (:class:`StudySettings`).
+
+Plain, frozen, picklable values: the runner sends them to every worker once. The Hydra schema in
+:mod:`graspbench.config` is derived from these dataclasses, so their defaults are stated here only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from graspbench import metric
+from graspbench.errors import ConfigError, UnknownNameError
+from graspbench.grasps import GraspConfig
+from graspbench.metric import MetricConfig
+from graspbench.planning.config import PlannerConfig
+from graspbench.tasks.pick_place import PickPlaceConfig
+from graspbench.tasks.pour import PourConfig
+from graspbench.vocabulary import SELECTIONS
+from graspbench.world.scene import SceneConfig
+
+__all__ = ["StudySettings"]
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """Everything a trial depends on besides its key.
+
+    Attributes:
+        robot: Registered arm name (:data:`~graspbench.robot.arm.ARMS`).
+        scene: Workcell geometry.
+        pick_place: Sampling of pick-and-place instances and Algorithm 1's N.
+        pour: Sampling of pouring instances and Algorithm 3's goal guesses.
+        grasps: Candidate grasp generation.
+        planner: Motion planning of each selected grasp.
+        metric: Arm-angle grids of m_a.
+        selections: Selection rules compared, in record order (built-ins:
+            :data:`~graspbench.vocabulary.SELECTIONS`; more with
+            :func:`~graspbench.metric.register_selection_rule`).
+        ready_pos: Hand position of the ready (home) posture, hand pointing down [m].
+        object_dirs: Further folders of object YAMLs, searched after the catalog's
+            ``configs/object/`` (a file there overrides a catalog file of the same name). Paths
+            relative to the working folder; :func:`graspbench.config.study_from_config` makes them
+            absolute so that workers find them wherever they run.
+    """
+
+    robot: str = "lwa4"
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    pick_place: PickPlaceConfig = field(default_factory=PickPlaceConfig)
+    pour: PourConfig = field(default_factory=PourConfig)
+    grasps: GraspConfig = field(default_factory=GraspConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    metric: MetricConfig = field(default_factory=MetricConfig)
+    selections: tuple[str, ...] = SELECTIONS
+    ready_pos: tuple[float, float, float] = (0.30, -0.45, 1.10)
+    object_dirs: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        for s in self.selections:
+            if s not in metric.selection_rules():
+                raise UnknownNameError("selection", s, metric.selection_rules())
+        if not self.selections:
+            raise ConfigError("at least one selection rule is needed")
+        p = np.asarray(self.ready_pos, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ConfigError(f"robot.ready_pos must be 3 finite numbers [m], got {list(self.ready_pos)}")
+        for d in self.object_dirs:
+            if not Path(d).is_dir():
+                raise ConfigError(f"object_dirs: folder {str(d)!r} does not exist")
+        # A sampling region off the table is refused here, before any world is built.
+        self.pick_place.region.check_on_table(self.scene, "task.pick_place")
+        self.pour.region.check_on_table(self.scene, "task.pour")

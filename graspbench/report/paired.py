@@ -1,0 +1,130 @@
+"""Exact McNemar tests between selections on the same trials.
+
+Every selection of a trial is planned on the same task instance, so two selections' outcomes pair up
+trial by trial (same task, variant, object, receiver, trial and seed). The exact McNemar test on those
+pairs (:func:`graspbench.report.stats.mcnemar_exact`) is far more sensitive than comparing two
+independent success rates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import pandas as pd
+
+from graspbench.errors import ConfigError
+from graspbench.report.names import group_sort_key
+from graspbench.report.records import GROUP_KEYS, PAIR_KEYS, Records, prepare_records
+from graspbench.report.stats import mcnemar_exact
+
+PAIRS: tuple[tuple[str, str], ...] = (
+    ("avg", "start"),
+    ("goal", "start"),
+    ("avg", "goal"),
+    ("avg", "worst"),
+    ("avg", "random"),
+    ("start", "random"),
+)
+"""Selection pairs (a, b) the report tests."""
+
+PAIRED_COLUMNS: tuple[str, ...] = (
+    "a",
+    "b",
+    "n_pairs",
+    "a_successes",
+    "b_successes",
+    "a_rate",
+    "b_rate",
+    "b01",
+    "b10",
+    "p_value",
+)
+"""Columns of a test's row after the grouping columns."""
+
+POOLED = "all"
+"""Value of variant, object and receiver in the rows pooled per task."""
+
+
+def paired_tests(
+    records: pd.DataFrame | Records,
+    pairs: Sequence[tuple[str, str]] = PAIRS,
+    by: Sequence[str] = GROUP_KEYS,
+) -> pd.DataFrame:
+    """Exact McNemar tests between selections on the same trials.
+
+    A pair of rows is the same (task, variant, object, receiver, trial, seed) under selections a and b;
+    groups are formed by ``by`` (pass ``("task",)`` to pool over objects and receivers, ``()`` to pool
+    over everything).
+
+    Args:
+        records: Raw or prepared records.
+        pairs: (a, b) selection pairs.
+        by: Grouping columns, a subset of task, variant, object, receiver.
+
+    Returns:
+        One row per group × pair present: the ``by`` columns, a, b, n_pairs, a_successes, b_successes,
+        a_rate, b_rate, b01 (a failed, b succeeded), b10 (a succeeded, b failed), p_value.
+
+    Raises:
+        ConfigError: ``by`` names a column that is not a group key.
+    """
+    bad = [k for k in by if k not in GROUP_KEYS]
+    if bad:
+        raise ConfigError(f"cannot group paired tests by {bad}; valid keys are: {', '.join(GROUP_KEYS)}")
+    df = prepare_records(records).frame
+    wide = df.pivot_table(index=list(PAIR_KEYS), columns="selection", values="success", aggfunc="last")
+    wide = wide.reset_index()
+    groups = wide.groupby(list(by), sort=False) if len(by) else [((), wide)]
+    rows: list[dict[str, Any]] = []
+    for key, g in groups:
+        values = key if isinstance(key, tuple) else (key,)
+        for a, b in pairs:
+            if a not in g.columns or b not in g.columns:
+                continue
+            both = g[[a, b]].dropna()
+            if both.empty:
+                continue
+            x = both[a].astype(bool).to_numpy()
+            y = both[b].astype(bool).to_numpy()
+            res = mcnemar_exact(x, y)
+            rows.append(
+                {
+                    **dict(zip(by, values, strict=True)),
+                    "a": a,
+                    "b": b,
+                    "n_pairs": len(x),
+                    "a_successes": int(x.sum()),
+                    "b_successes": int(y.sum()),
+                    "a_rate": float(x.mean()),
+                    "b_rate": float(y.mean()),
+                    "b01": res.b01,
+                    "b10": res.b10,
+                    "p_value": res.p_value,
+                }
+            )
+    columns = [*by, *PAIRED_COLUMNS]
+    if not rows:
+        return pd.DataFrame(columns=columns)
+    if len(by) == len(GROUP_KEYS):
+        order = {p: i for i, p in enumerate(pairs)}
+        rows.sort(key=lambda r: (group_sort_key([r[k] for k in GROUP_KEYS]), order[(r["a"], r["b"])]))
+    return pd.DataFrame(rows)[columns]
+
+
+def paired_tests_report(records: pd.DataFrame | Records) -> pd.DataFrame:
+    """Per-group McNemar tests followed by the tests pooled per task (variant, object, receiver ``"all"``).
+
+    Args:
+        records: Raw or prepared records.
+
+    Returns:
+        The rows of :func:`paired_tests` per group, then per task.
+    """
+    rec = prepare_records(records)
+    per_group = paired_tests(rec)
+    pooled = paired_tests(rec, by=("task",))
+    if not pooled.empty:
+        pooled = pooled.assign(variant=POOLED, object=POOLED, receiver=POOLED)[list(per_group.columns)]
+    parts = [p for p in (per_group, pooled) if not p.empty]
+    return pd.concat(parts, ignore_index=True) if parts else per_group

@@ -1,0 +1,463 @@
+"""The paper's tables I–V built from records, side by side with the published figures.
+
+The published figures come from ``paper_tables.csv`` (:func:`load_paper_tables`). Each table is a
+:class:`PaperTable`: display cells ("ours [Wilson 95%] (paper)") and the same numbers in long,
+machine-readable form. Beyond the paper, table S1 lists the success of every selection in every
+condition of the study (pick-and-place variants, the worst and random selections).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from graspbench.errors import AssetError, ConfigError
+from graspbench.paths import assets_dir
+from graspbench.report.names import (
+    DASH,
+    PICK_PLACE_OBJECTS,
+    POURED_OBJECTS,
+    RECEIVERS,
+    display_name,
+    group_sort_key,
+    ordered,
+)
+from graspbench.report.records import GROUP_KEYS, Records, prepare_records
+from graspbench.vocabulary import PAPER_SELECTIONS, SELECTIONS
+
+POUR_TABLES: dict[str, str] = dict(zip(RECEIVERS, ("III", "IV", "V"), strict=True))
+"""The paper's pouring table of each receiver."""
+
+PAPER_TRIALS = 250
+"""Trials per condition of the paper (when ``paper_tables.csv`` has no ``trials`` column)."""
+
+BLOCKS: tuple[tuple[str, str], ...] = (
+    ("success", "Success"),
+    ("hand_disp_m", "Hand Disp.(m)"),
+    ("plan_time_s", "Plan time (s)"),
+)
+"""Metrics of the paper's tables with their column headers, in the paper's order."""
+
+MEANS_NOTE = "Hand displacement and plan time are means over successful trials."
+
+LONG_COLUMNS: tuple[str, ...] = (
+    "table",
+    "task",
+    "variant",
+    "object",
+    "receiver",
+    "selection",
+    "ours_selection",
+    "metric",
+    "ours",
+    "ours_low",
+    "ours_high",
+    "ours_n",
+    "ours_successes",
+    "paper",
+    "paper_trials",
+)
+"""Columns of :attr:`PaperTable.long`."""
+
+PAPER_COLUMNS: tuple[str, ...] = (
+    "table",
+    "task",
+    "object",
+    "receiver",
+    "selection",
+    "success",
+    "hand_disp_m",
+    "plan_time_s",
+)
+"""Columns ``paper_tables.csv`` must have."""
+
+_PAPER_CSV = Path("reference") / "paper_tables.csv"
+_MISSING = "—"  # a cell without a value
+
+
+# ----------------------------------------------------------------------------- the published figures
+
+
+def _default_paper_paths() -> list[Path]:
+    roots: list[Path] = []
+    try:
+        roots.append(assets_dir().parent)
+    except AssetError:
+        pass
+    roots.append(Path(__file__).resolve().parents[2])
+    out: list[Path] = []
+    for root in roots:
+        out += [root.parent / "shared" / _PAPER_CSV, root / "results" / _PAPER_CSV]
+    return list(dict.fromkeys(out))
+
+
+def load_paper_tables(path: str | Path | None = None) -> pd.DataFrame:
+    """The paper's published figures, one row per (table, task, object, receiver, selection).
+
+    Args:
+        path: CSV file; by default ``../shared/reference/paper_tables.csv`` beside the repository,
+            falling back to the copy shipped in ``results/reference/paper_tables.csv``.
+
+    Returns:
+        Columns table, task, object, receiver (``""`` for pick-and-place), selection, success
+        [fraction], hand_disp_m [m], plan_time_s [s], trials.
+
+    Raises:
+        AssetError: The file does not exist.
+        ConfigError: The file lacks a column of :data:`PAPER_COLUMNS`.
+    """
+    if path is None:
+        candidates = _default_paper_paths()
+        found = [p for p in candidates if p.is_file()]
+        if not found:
+            raise AssetError(f"paper_tables.csv not found (tried {', '.join(map(str, candidates))})")
+        path = found[0]
+    path = Path(path)
+    if not path.is_file():
+        raise AssetError(f"paper tables file {path} does not exist")
+    paper = pd.read_csv(path, comment="#")
+    missing = [c for c in PAPER_COLUMNS if c not in paper.columns]
+    if missing:
+        raise ConfigError(f"{path} lacks columns {missing}; required: {', '.join(PAPER_COLUMNS)}")
+    paper["receiver"] = paper["receiver"].astype(object).where(paper["receiver"].notna(), "").astype(str)
+    for col in ("table", "task", "object", "selection"):
+        paper[col] = paper[col].astype(str)
+    if "trials" not in paper.columns:
+        paper["trials"] = PAPER_TRIALS
+    return paper
+
+
+def paper_figure(
+    paper: pd.DataFrame, table: str, obj: str, receiver: str, selection: str
+) -> pd.Series | None:
+    """The published row of one cell, or None when the paper has none.
+
+    Args:
+        paper: Published figures (:func:`load_paper_tables`).
+        table: ``"I"`` … ``"V"``.
+        obj: Object name.
+        receiver: Receiver name (``""`` for pick-and-place).
+        selection: ``start``, ``goal``, ``avg`` (tables I, III–V) or ``best``, ``worst`` (table II).
+    """
+    hit = paper[
+        (paper["table"] == table)
+        & (paper["object"] == obj)
+        & (paper["receiver"] == receiver)
+        & (paper["selection"] == selection)
+    ]
+    return None if hit.empty else hit.iloc[0]
+
+
+def paper_value(paper: pd.DataFrame, row: pd.Series, metric: str) -> float:
+    """The paper's figure of ``metric`` for one summary row (NaN if the paper has none).
+
+    Pick-and-place rows map to table I (the worst selection to table II), pouring rows to the table
+    of their receiver; pick-and-place variants other than ``on_table`` have no published figure.
+    """
+    if row["task"] == "pick_place":
+        if row["variant"] != "on_table":
+            return np.nan
+        table, sel = ("II", "worst") if row["selection"] == "worst" else ("I", row["selection"])
+    else:
+        table, sel = POUR_TABLES.get(row["receiver"], ""), row["selection"]
+    hit = paper_figure(paper, table, row["object"], row["receiver"], sel)
+    return np.nan if hit is None else float(hit[metric])
+
+
+# ----------------------------------------------------------------------------- tables
+
+
+@dataclass(frozen=True)
+class PaperTable:
+    """One table, ours beside the paper's.
+
+    Attributes:
+        key: Short name, e.g. ``"I"`` or ``"III"``.
+        caption: One-paragraph caption (states what is averaged over what).
+        cells: Display strings; index = row labels (one or two levels), columns = (block, sub) pairs.
+        long: Machine-readable numbers, one row per (row, selection, metric) with ours and the paper's.
+    """
+
+    key: str
+    caption: str
+    cells: pd.DataFrame
+    long: pd.DataFrame
+
+    @property
+    def empty(self) -> bool:
+        """Whether the table has no rows (no matching records)."""
+        return self.cells.shape[0] == 0
+
+
+def long_frame(rows: Sequence[dict[str, Any]] = ()) -> pd.DataFrame:
+    """Rows of :attr:`PaperTable.long` as a frame with :data:`LONG_COLUMNS` (empty by default)."""
+    return pd.DataFrame(list(rows), columns=list(LONG_COLUMNS))
+
+
+def _fmt_pct(x: float) -> str:
+    return _MISSING if not np.isfinite(x) else f"{100.0 * x:.0f}%"
+
+
+def _fmt_num(x: float) -> str:
+    return _MISSING if not np.isfinite(x) else f"{x:.2f}"
+
+
+def _with_paper(ours: str, paper: str | None) -> str:
+    return ours if paper is None else f"{ours} ({paper})"
+
+
+def _interval(row: pd.Series) -> str:
+    lo, hi = 100.0 * row["success_low"], 100.0 * row["success_high"]
+    return f"[{lo:.0f}{DASH}{hi:.0f}]"
+
+
+def _success_cell(row: pd.Series, paper: pd.Series | None, as_count: bool) -> str:
+    if as_count:
+        ours = f"{int(row['successes'])}/{int(row['n'])}"
+        ref = None
+        if paper is not None:
+            trials = int(paper.get("trials", PAPER_TRIALS))
+            ref = f"{round(float(paper['success']) * trials)}/{trials}"
+        return _with_paper(ours, ref)
+    ours = f"{_fmt_pct(row['success_rate'])} {_interval(row)}"
+    return _with_paper(ours, None if paper is None else _fmt_pct(float(paper["success"])))
+
+
+def _metric_cell(row: pd.Series, paper: pd.Series | None, metric: str) -> str:
+    ours = _fmt_num(float(row[f"{metric}_mean"]))
+    return _with_paper(ours, None if paper is None else _fmt_num(float(paper[metric])))
+
+
+def _long_rows(table: str, row: pd.Series, paper: pd.Series | None, selection: str) -> list[dict[str, Any]]:
+    out = []
+    for metric, _ in BLOCKS:
+        if metric == "success":
+            ours, lo, hi = row["success_rate"], row["success_low"], row["success_high"]
+        else:
+            ours, lo, hi = row[f"{metric}_mean"], np.nan, np.nan
+        out.append(
+            {
+                "table": table,
+                "task": row["task"],
+                "variant": row["variant"],
+                "object": row["object"],
+                "receiver": row["receiver"],
+                "selection": selection,
+                "ours_selection": row["selection"],
+                "metric": metric,
+                "ours": float(ours),
+                "ours_low": float(lo),
+                "ours_high": float(hi),
+                "ours_n": int(row["n"]),
+                "ours_successes": int(row["successes"]),
+                "paper": np.nan if paper is None else float(paper[metric]),
+                "paper_trials": np.nan if paper is None else float(paper.get("trials", PAPER_TRIALS)),
+            }
+        )
+    return out
+
+
+def _block_table(
+    key: str,
+    caption: str,
+    summ: pd.DataFrame,
+    paper: pd.DataFrame,
+    object_order: Sequence[str],
+    as_count: bool,
+) -> PaperTable:
+    """Rows = objects, column blocks Success | Hand Disp. | Plan time, each with Goal, Start, Avg."""
+    selections = [s for s in PAPER_SELECTIONS if s in set(summ["selection"])]
+    objects = ordered(list(summ["object"]), object_order)
+    columns = pd.MultiIndex.from_tuples(
+        [(label, display_name(s)) for _, label in BLOCKS for s in selections], names=["block", "selection"]
+    )
+    cells: list[list[str]] = []
+    long: list[dict[str, Any]] = []
+    for obj in objects:
+        line = []
+        for metric, _ in BLOCKS:
+            for sel in selections:
+                hit = summ[(summ["object"] == obj) & (summ["selection"] == sel)]
+                if hit.empty:
+                    line.append(_MISSING)
+                    continue
+                row = hit.iloc[0]
+                ref = paper_figure(paper, key, obj, row["receiver"], sel)
+                if metric == "success":
+                    line.append(_success_cell(row, ref, as_count))
+                    long += _long_rows(key, row, ref, sel)
+                else:
+                    line.append(_metric_cell(row, ref, metric))
+        cells.append(line)
+    index = pd.Index([display_name(o) for o in objects], name="Object")
+    frame = pd.DataFrame(cells, index=index, columns=columns) if cells else pd.DataFrame(columns=columns)
+    if not cells:
+        frame.index.name = "Object"
+    return PaperTable(key=key, caption=caption, cells=frame, long=long_frame(long))
+
+
+def _resolve(
+    records: pd.DataFrame | Records, paper: pd.DataFrame | None
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    return prepare_records(records).summary, load_paper_tables() if paper is None else paper
+
+
+def _n_text(ns: Sequence[int]) -> str:
+    if not ns:
+        return "0"
+    return str(ns[0]) if len(ns) == 1 else f"{ns[0]}{DASH}{ns[-1]}"
+
+
+def _pick_place_on_table(summ: pd.DataFrame) -> pd.DataFrame:
+    return summ[(summ["task"] == "pick_place") & (summ["variant"] == "on_table")]
+
+
+def table_I(records: pd.DataFrame | Records, paper: pd.DataFrame | None = None) -> PaperTable:
+    """Table I: pick-and-place on the table, m_ag measured at the goal, at the start and averaged.
+
+    Args:
+        records: Raw or prepared records.
+        paper: Published figures (:func:`load_paper_tables`); loaded by default.
+
+    Returns:
+        Rows = objects in the paper's order; cells "ours [Wilson 95%] (paper)".
+    """
+    summ, paper = _resolve(records, paper)
+    part = _pick_place_on_table(summ)
+    n = sorted(set(part["n"].astype(int)))
+    caption = (
+        f"Pick-and-place on the table: success rate [Wilson 95% interval] over {_n_text(n)} trials per "
+        f"object, paper's figure in parentheses (250 trials). {MEANS_NOTE}"
+    )
+    return _block_table("I", caption, part, paper, PICK_PLACE_OBJECTS, as_count=False)
+
+
+def table_II(records: pd.DataFrame | Records, paper: pd.DataFrame | None = None) -> PaperTable:
+    """Table II: best (ranked first by the average m_ag, i.e. selection ``avg``) vs worst (ranked last).
+
+    The paper's "best" rows repeat its Table I *goal* column although its caption says "average"; the
+    paper's figures are shown as published, ours use the ``avg`` selection.
+
+    Args:
+        records: Raw or prepared records.
+        paper: Published figures; loaded by default.
+
+    Returns:
+        Rows = (object, best|worst); columns Success, Hand Disp.(m), Plan time (s).
+    """
+    summ, paper = _resolve(records, paper)
+    part = _pick_place_on_table(summ)
+    objects = ordered(list(part["object"]), PICK_PLACE_OBJECTS)
+    ranks = [("best", "avg"), ("worst", "worst")]
+    columns = pd.Index([label for _, label in BLOCKS], name="block")
+    cells: list[list[str]] = []
+    labels: list[tuple[str, str]] = []
+    long: list[dict[str, Any]] = []
+    for obj in objects:
+        for rank, sel in ranks:
+            hit = part[(part["object"] == obj) & (part["selection"] == sel)]
+            if hit.empty:
+                continue
+            row = hit.iloc[0]
+            ref = paper_figure(paper, "II", obj, "", rank)
+            line = [_success_cell(row, ref, as_count=False)]
+            line += [_metric_cell(row, ref, metric) for metric, _ in BLOCKS[1:]]
+            cells.append(line)
+            labels.append((display_name(obj), f"{rank} ({sel})" if rank != sel else rank))
+            long += _long_rows("II", row, ref, rank)
+    index = pd.MultiIndex.from_tuples(labels, names=["Object", "Grasp"]) if labels else None
+    frame = pd.DataFrame(cells, index=index, columns=columns)
+    if not labels:
+        frame.index = pd.MultiIndex.from_tuples([], names=["Object", "Grasp"])
+    caption = (
+        "Pick-and-place on the table: grasp ranked best (ours: the avg selection) vs worst by the "
+        "average m_ag; success [Wilson 95%], paper's figure in parentheses. The paper's best rows repeat "
+        f"its Table I goal column, not its avg column. {MEANS_NOTE}"
+    )
+    return PaperTable(key="II", caption=caption, cells=frame, long=long_frame(long))
+
+
+def table_pour(
+    records: pd.DataFrame | Records, paper: pd.DataFrame | None = None, receiver: str = "red_cup"
+) -> PaperTable:
+    """Tables III (red_cup), IV (red_plate), V (red_bowl): pouring into one receiver.
+
+    Args:
+        records: Raw or prepared records.
+        paper: Published figures; loaded by default.
+        receiver: ``red_cup``, ``red_plate`` or ``red_bowl``.
+
+    Returns:
+        Rows = poured objects (pringles, white_cup, soft_scrub); success cells "k/n (paper k/250)".
+
+    Raises:
+        ConfigError: The receiver has no table in the paper.
+    """
+    if receiver not in POUR_TABLES:
+        raise ConfigError(f"unknown receiver {receiver!r}; valid receivers are: {', '.join(POUR_TABLES)}")
+    summ, paper = _resolve(records, paper)
+    part = summ[(summ["task"] == "pour") & (summ["receiver"] == receiver)]
+    caption = (
+        f"Pouring into the {display_name(receiver).lower()}: successes/trials, paper's figure in "
+        f"parentheses. {MEANS_NOTE}"
+    )
+    return _block_table(POUR_TABLES[receiver], caption, part, paper, POURED_OBJECTS, as_count=True)
+
+
+def table_all(records: pd.DataFrame | Records) -> PaperTable:
+    """Table S1: success of every selection in every condition (beyond the paper: variants, random, worst).
+
+    Args:
+        records: Raw or prepared records.
+
+    Returns:
+        Rows = (task, variant, object, receiver); one column per selection present; cells
+        "rate [Wilson 95%] k/n".
+    """
+    summ = prepare_records(records).summary
+    selections = ordered(list(summ["selection"]), SELECTIONS)
+    groups = sorted({tuple(r) for r in summ[list(GROUP_KEYS)].itertuples(index=False)}, key=group_sort_key)
+    cells, labels = [], []
+    for g in groups:
+        mask = np.logical_and.reduce([summ[k] == v for k, v in zip(GROUP_KEYS, g, strict=True)])
+        part = summ[mask]
+        line = []
+        for sel in selections:
+            hit = part[part["selection"] == sel]
+            if hit.empty:
+                line.append(_MISSING)
+                continue
+            row = hit.iloc[0]
+            counts = f"{row['successes']}/{row['n']}"
+            line.append(f"{_fmt_pct(row['success_rate'])} {_interval(row)} {counts}")
+        cells.append(line)
+        labels.append((g[0], g[1], display_name(g[2]), display_name(g[3]) if g[3] else _MISSING))
+    columns = pd.Index([display_name(s) for s in selections], name="selection")
+    names = ["Task", "Variant", "Object", "Receiver"]
+    index = pd.MultiIndex.from_tuples(labels, names=names)
+    frame = (
+        pd.DataFrame(cells, index=index, columns=columns)
+        if cells
+        else pd.DataFrame(index=index, columns=columns)
+    )
+    caption = "Success of every selection in every group of this study: rate [Wilson 95%] successes/trials."
+    return PaperTable(key="S1", caption=caption, cells=frame, long=long_frame())
+
+
+def paper_tables(records: pd.DataFrame | Records, paper: pd.DataFrame | None = None) -> list[PaperTable]:
+    """Tables I, II, III, IV, V (possibly empty) and the all-selections table S1, in that order.
+
+    Args:
+        records: Raw or prepared records.
+        paper: Published figures; loaded by default.
+    """
+    rec = prepare_records(records)
+    paper = load_paper_tables() if paper is None else paper
+    out = [table_I(rec, paper), table_II(rec, paper)]
+    out += [table_pour(rec, paper, r) for r in POUR_TABLES]
+    return [*out, table_all(rec)]

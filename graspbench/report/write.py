@@ -1,0 +1,122 @@
+"""Write a study's report folder: every table, the paired tests, the claims report and the plots.
+
+The records are prepared once (:func:`~graspbench.report.records.prepare_records`) and that one
+:class:`~graspbench.report.records.Records` value is handed to every table, test, claim and plot.
+Every file is written atomically (temporary file + ``os.replace``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from graspbench.fileio import atomic_write_text
+from graspbench.report.claims import claims, claims_markdown
+from graspbench.report.formats import to_latex, to_long, to_markdown
+from graspbench.report.paired import paired_tests_report
+from graspbench.report.paper import PaperTable, load_paper_tables, paper_tables
+from graspbench.report.plots import plot_disp_time, plot_success_by_object
+from graspbench.report.records import PAIR_KEYS, Records, prepare_records
+
+REPORT_FILES: tuple[str, ...] = (
+    "tables.md",
+    "tables.tex",
+    "summary.csv",
+    "tables_long.csv",
+    "paired_tests.csv",
+    "success_by_object.png",
+    "disp_time.png",
+    "report.md",
+)
+"""Files :func:`write_report` writes."""
+
+_PLOTS_NOTE = (
+    "Success with Wilson 95% intervals per object and selection; the paper's figures as black "
+    "diamonds. Hand displacement and plan time over successful trials; the paper's mean over the "
+    "same objects as black diamonds."
+)
+
+
+def _trial_counts(df: pd.DataFrame) -> str:
+    """One line counting records and trials per task and variant."""
+    if df.empty:
+        return "no records"
+    trials = df.drop_duplicates(list(PAIR_KEYS))
+    parts = []
+    for (task, variant), g in trials.groupby(["task", "variant"], sort=False):
+        parts.append(f"{task}/{variant}: {len(g)} trials over {g['object'].nunique()} object(s)")
+    return f"{len(df)} records, {len(trials)} trials — " + "; ".join(parts)
+
+
+def _tables_markdown(tables: list[PaperTable]) -> str:
+    """The non-empty tables in Markdown, then a line naming the empty ones."""
+    shown = [t for t in tables if not t.empty]
+    omitted = [t.key for t in tables if t.empty]
+    text = "\n".join(to_markdown(t) for t in shown)
+    if omitted:
+        text += f"\nTables without matching records (omitted): {', '.join(omitted)}.\n"
+    return text
+
+
+def _report_markdown(rec: Records, tables_md: str, plots: list[Path], meta: dict[str, Any] | None) -> str:
+    lines = ["# graspbench report: grasp selection for two-step tasks", ""]
+    lines += ["## Run", ""]
+    for k, v in (meta or {}).items():
+        lines.append(f"- **{k}**: {v}")
+    lines += [f"- **records**: {_trial_counts(rec.frame)}", ""]
+    lines += ["## The paper's claims", "", claims_markdown(claims(rec)), ""]
+    lines += ["## Tables", "", tables_md, ""]
+    lines += ["## Plots", ""]
+    lines += [f"![{p.stem}]({p.name})" for p in plots]
+    lines += ["", _PLOTS_NOTE, ""]
+    return "\n".join(lines)
+
+
+def write_report(
+    records: pd.DataFrame | Records,
+    out_dir: Path,
+    paper: pd.DataFrame | None = None,
+    meta: dict[str, Any] | None = None,
+) -> list[Path]:
+    """Write every table, the paired tests, the claims report and the plots into ``out_dir``.
+
+    Files: :data:`REPORT_FILES`. The records are checked before anything is created.
+
+    Args:
+        records: Raw or prepared records (one row per trial × selection).
+        out_dir: Output folder (created if missing).
+        paper: Published figures; loaded by default.
+        meta: Facts about the run printed at the top of report.md (command, machine, wall time, ...).
+
+    Returns:
+        The paths written: tables.md, tables.tex, summary.csv, tables_long.csv, paired_tests.csv,
+        report.md, then the two plots.
+
+    Raises:
+        ConfigError: The records lack a required column.
+        AssetError: The published figures cannot be found.
+    """
+    rec = prepare_records(records)
+    paper = load_paper_tables() if paper is None else paper
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tables = paper_tables(rec, paper)
+    shown = [t for t in tables if not t.empty]
+    tables_md = _tables_markdown(tables)
+    written = [
+        atomic_write_text(out_dir / "tables.md", "# Tables\n\n" + tables_md),
+        atomic_write_text(
+            out_dir / "tables.tex", "% requires \\usepackage{booktabs}\n" + "\n".join(map(to_latex, shown))
+        ),
+        atomic_write_text(out_dir / "summary.csv", rec.summary.to_csv(index=False)),
+        atomic_write_text(out_dir / "tables_long.csv", to_long(tables).to_csv(index=False)),
+        atomic_write_text(out_dir / "paired_tests.csv", paired_tests_report(rec).to_csv(index=False)),
+    ]
+    plots = [
+        plot_success_by_object(rec, out_dir / "success_by_object.png", paper),
+        plot_disp_time(rec, out_dir / "disp_time.png", paper),
+    ]
+    written.append(atomic_write_text(out_dir / "report.md", _report_markdown(rec, tables_md, plots, meta)))
+    return written + plots

@@ -1,0 +1,87 @@
+"""Which task conditions exist: task, variant, object and receiver names, checked once.
+
+A condition is what a study runs many trials of: a task, its variant, the manipulated object and,
+for pouring, the receiver. Task and variant names come from :mod:`graspbench.vocabulary`; which
+object may be poured or receive comes from the object files' ``roles`` (``roles: [poured]`` in a
+new YAML is all it takes), through the catalog.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from graspbench.errors import ConfigError, UnknownNameError
+from graspbench.vocabulary import ROLE_OF_TASK_OBJECT, TASKS, VARIANTS
+from graspbench.world.catalog import PathLike, list_objects, load_object, objects_with_role
+from graspbench.world.objects import ObjectModel
+
+__all__ = ["objects_with_role", "role_object", "validate_condition"]
+
+_ROLE_KIND = {"pick_place": "pick-and-place object", "poured": "poured object", "receiver": "receiver"}
+"""How an error message names an object lacking a role."""
+
+
+def role_object(
+    name: str, role: str, object_dirs: Iterable[PathLike] = (), kind: str = "object"
+) -> ObjectModel:
+    """Load (and so validate) an object and check that it can take a task role.
+
+    Args:
+        name: Object name.
+        role: One of :data:`~graspbench.vocabulary.ROLES`.
+        object_dirs: Further folders of object YAMLs, searched after the catalog.
+        kind: How an unknown name is reported: ``object`` lists every object, another kind
+            (``receiver``) lists the objects with the role.
+
+    Returns:
+        The object.
+
+    Raises:
+        UnknownNameError: for an unknown name (see ``kind``), or an object whose ``roles`` lack
+            ``role`` (listing the objects that have it).
+        ConfigError: for a malformed object file (one line naming the file).
+    """
+    dirs = tuple(object_dirs)
+    known = list_objects(dirs)
+    if name not in known:
+        raise UnknownNameError(kind, name, known if kind == "object" else objects_with_role(role, dirs))
+    obj = load_object(name, dirs)
+    if role not in obj.roles:
+        raise UnknownNameError(_ROLE_KIND.get(role, role), name, objects_with_role(role, dirs))
+    return obj
+
+
+def validate_condition(
+    task: str,
+    variant: str,
+    object: str,
+    receiver: str | None,
+    object_dirs: Iterable[PathLike] = (),
+) -> None:
+    """Check the names of a condition before any work.
+
+    Args:
+        task: One of :data:`~graspbench.vocabulary.TASKS`.
+        variant: One of the task's :data:`~graspbench.vocabulary.VARIANTS`.
+        object: Manipulated object; its ``roles`` must hold the task's role
+            (:data:`~graspbench.vocabulary.ROLE_OF_TASK_OBJECT`).
+        receiver: Receiving object of a pouring task (its ``roles`` must hold ``receiver``);
+            ``None`` for pick-and-place.
+        object_dirs: Further folders of object YAMLs.
+
+    Raises:
+        UnknownNameError: for an unknown task, variant, object or receiver (listing the valid ones).
+        ConfigError: for a malformed object file, or a receiver given to pick-and-place.
+    """
+    dirs = tuple(object_dirs)
+    if task not in TASKS:
+        raise UnknownNameError("task", task, TASKS)
+    if variant not in VARIANTS[task]:
+        raise UnknownNameError(f"{task} variant", variant, VARIANTS[task])
+    role_object(object, ROLE_OF_TASK_OBJECT[task], dirs)
+    if task == "pour":
+        if receiver is None:
+            raise UnknownNameError("receiver", receiver, objects_with_role("receiver", dirs))
+        role_object(receiver, "receiver", dirs, kind="receiver")
+    elif receiver is not None:
+        raise ConfigError(f"a {task} trial takes no receiver, got {receiver!r}")

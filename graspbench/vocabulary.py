@@ -1,0 +1,219 @@
+"""The project's vocabulary, stated once: tasks, variants, selections, roles, record schema, failures.
+
+Everything that names a thing a user types, a config holds or a record stores is defined here, at
+the bottom of the package (this module imports nothing of graspbench). Trial, runner, store, report,
+config and planner import these names instead of repeating them; the README's record and failure
+tables are tested against them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+
+TASKS: tuple[str, ...] = ("pick_place", "pour")
+"""Two-step tasks: pick-and-place and pouring."""
+
+VARIANTS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
+    {
+        "pick_place": ("on_table", "on_box", "in_box"),
+        "pour": ("pour",),
+    }
+)
+"""Variants of each task (the goal's kind: on the table, on a box, in an open box; pouring)."""
+
+ALL_VARIANTS: tuple[str, ...] = tuple(v for t in TASKS for v in VARIANTS[t])
+"""Every variant, in table order."""
+
+SELECTIONS: tuple[str, ...] = ("start", "goal", "avg", "worst", "random")
+"""Built-in grasp selection rules, in table order: m_ag at the start, at the goal guess, averaged
+(the paper's three), the grasp the averaged m_ag ranks last, and a uniform pick among the feasible."""
+
+PAPER_SELECTIONS: tuple[str, ...] = ("goal", "start", "avg")
+"""The selections of the paper's tables, in the paper's column order."""
+
+GOAL_AWARE_SELECTIONS: frozenset[str] = frozenset({"goal", "avg", "worst"})
+"""Selections whose ranking needs the goal guesses (their ranking time includes them)."""
+
+ROLES: tuple[str, ...] = ("pick_place", "poured", "receiver")
+"""Roles an object can take (an object YAML's ``roles``): picked and placed, poured, receiving."""
+
+ROLE_OF_TASK_OBJECT: MappingProxyType[str, str] = MappingProxyType(
+    {"pick_place": "pick_place", "pour": "poured"}
+)
+"""The role the manipulated object of a task must have."""
+
+KEY_COLUMNS: tuple[str, ...] = ("task", "variant", "object", "receiver", "trial", "seed")
+"""Columns identifying one trial."""
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a record row.
+
+    Attributes:
+        name: Column name (units are part of the name: ``_m``, ``_s``).
+        dtype: ``str``, ``int`` (never missing), ``Int64`` (may be missing), ``float`` or ``bool``.
+        unit: Physical unit, ``count`` or ``""``.
+        meaning: What the column holds, in one sentence.
+    """
+
+    name: str
+    dtype: str
+    unit: str
+    meaning: str
+
+
+RECORD_SCHEMA: tuple[Column, ...] = (
+    Column("task", "str", "", "task name (pick_place | pour)"),
+    Column("variant", "str", "", "task variant (on_table | on_box | in_box | pour)"),
+    Column("object", "str", "", "manipulated object"),
+    Column("receiver", "str", "", "receiving object (pouring); missing otherwise"),
+    Column("trial", "int", "", "trial index within the study"),
+    Column("seed", "int", "", "study seed"),
+    Column("selection", "str", "", "grasp selection rule (start | goal | avg | worst | random | user rule)"),
+    Column("grasp_id", "Int64", "", "index of the selected grasp among the candidates; missing when none"),
+    Column("success", "bool", "", "planned success: the selected grasp gave a valid plan of every segment"),
+    Column("failure_reason", "str", "", "why it failed (see FAILURE_REASONS); empty on success"),
+    Column("hand_disp_m", "float", "m", "path length of the grasp point along the whole planned task"),
+    Column(
+        "plan_time_s",
+        "float",
+        "s",
+        "wall time planning the task for the chosen grasp (IK goal choice + OMPL)",
+    ),
+    Column(
+        "rank_time_s", "float", "s", "wall time ranking the grasps (m_a at start, goal guesses if needed)"
+    ),
+    Column("m_a_start", "Int64", "count", "m_a of the selected grasp at the start pose"),
+    Column("m_a_goal", "Int64", "count", "m_a of the selected grasp at its goal guess"),
+    Column("n_grasps", "Int64", "count", "candidate grasps of the object"),
+    Column("n_feasible", "Int64", "count", "candidates with m_a > 0 at the start (the set G)"),
+    Column("n_checks", "Int64", "count", "collision checks spent planning the selected grasp"),
+    Column("segment_times_s", "str", "s", "JSON object: segment name -> planning time"),
+    Column("error", "str", "", "'ExceptionType: message' when the trial raised; missing otherwise"),
+)
+"""The record row, in table order."""
+
+RECORD_COLUMNS: tuple[str, ...] = tuple(c.name for c in RECORD_SCHEMA)
+"""Column names of a record row, in table order."""
+
+COLUMN: MappingProxyType[str, Column] = MappingProxyType({c.name: c for c in RECORD_SCHEMA})
+"""Columns by name."""
+
+TIME_COLUMNS: tuple[str, ...] = ("plan_time_s", "rank_time_s", "segment_times_s")
+"""Wall-time columns: the only columns that differ between two runs of the same trial."""
+
+
+def columns_of_dtype(dtype: str) -> tuple[str, ...]:
+    """Names of the record columns of one dtype (``str``, ``int``, ``Int64``, ``float``, ``bool``)."""
+    return tuple(c.name for c in RECORD_SCHEMA if c.dtype == dtype)
+
+
+SEGMENTS: tuple[str, ...] = (
+    "reach",
+    "approach",
+    "lift",
+    "transport",
+    "place",
+    "retreat",
+    "tilt",
+    "untilt",
+    "return",
+)
+"""Segments of a planned task, in execution order (pick-and-place uses place/retreat, pouring
+tilt/untilt; ``return`` goes home)."""
+
+PLANNED_SEGMENTS: tuple[str, ...] = ("reach", "transport", "return")
+"""Segments planned by OMPL when the straight joint-space line between their ends is not free."""
+
+
+@dataclass(frozen=True)
+class FailureReason:
+    """A reason a selection did not succeed.
+
+    Attributes:
+        name: The value of ``failure_reason`` (for a per-segment reason, the part before ``:``).
+        meaning: What happened, in one sentence.
+        per_segment: The stored value is ``<name>:<segment>``.
+    """
+
+    name: str
+    meaning: str
+    per_segment: bool = False
+
+
+FAILURE_REASONS: tuple[FailureReason, ...] = (
+    FailureReason(
+        "no_feasible_instance", "no sampled instance had a grasp feasible at the start and a reachable goal"
+    ),
+    FailureReason("no_candidate", "the selection rule picked no grasp (empty candidate set)"),
+    FailureReason("no_goal_guess", "the selected grasp has no feasible goal guess"),
+    FailureReason("no_ik_start", "no collision-free pre-grasp and straight approach for the selected grasp"),
+    FailureReason("no_ik_lift", "no collision-free straight lift from the grasp"),
+    FailureReason("no_ik_goal", "no collision-free arm configuration at the goal pose"),
+    FailureReason("no_ik_preplace", "no collision-free straight lowering onto the goal pose"),
+    FailureReason("no_ik_retreat", "no collision-free straight retreat after releasing at the goal"),
+    FailureReason(
+        "plan_timeout", "OMPL found no exact path of the segment within its budget", per_segment=True
+    ),
+    FailureReason("invalid_path", "the segment's path failed the dense re-validation", per_segment=True),
+    FailureReason(
+        "invalid_start", "OMPL refused the segment: its start configuration is in collision", per_segment=True
+    ),
+    FailureReason(
+        "invalid_goal", "OMPL refused the segment: its goal configuration is in collision", per_segment=True
+    ),
+    FailureReason("error", "the trial raised an exception (see the error column)"),
+)
+"""Every failure reason a record can hold."""
+
+FAILURE: MappingProxyType[str, FailureReason] = MappingProxyType({r.name: r for r in FAILURE_REASONS})
+"""Failure reasons by name."""
+
+
+def failure_reason(name: str, segment: str | None = None) -> str:
+    """The stored value of a failure reason, checked against :data:`FAILURE_REASONS`.
+
+    Args:
+        name: A reason's name.
+        segment: The segment, for a per-segment reason.
+
+    Raises:
+        ValueError: for an unknown reason, or a segment given to / missing from the wrong kind.
+    """
+    r = FAILURE.get(name)
+    if r is None:
+        raise ValueError(f"unknown failure reason {name!r}; valid reasons are: {', '.join(FAILURE)}")
+    if r.per_segment != (segment is not None):
+        raise ValueError(f"failure reason {name!r} {'needs' if r.per_segment else 'takes no'} segment")
+    return f"{name}:{segment}" if segment is not None else name
+
+
+def is_failure_reason(value: str) -> bool:
+    """Whether a stored ``failure_reason`` value belongs to the vocabulary ("" is success)."""
+    if value == "":
+        return True
+    name, sep, seg = value.partition(":")
+    r = FAILURE.get(name)
+    return r is not None and r.per_segment == bool(sep) and (not sep or seg in SEGMENTS)
+
+
+def _unit(c: Column) -> str:
+    return f" [{c.unit}]" if c.unit and c.unit != "count" else ""
+
+
+def record_columns_markdown() -> str:
+    """The README's table of record columns (generated here; a test keeps the README in step)."""
+    lines = ["| column | dtype | meaning |", "|---|---|---|"]
+    lines += [f"| `{c.name}` | {c.dtype} | {c.meaning}{_unit(c)} |" for c in RECORD_SCHEMA]
+    return "\n".join(lines)
+
+
+def failure_reasons_markdown() -> str:
+    """The README's table of failure reasons (generated here; a test keeps the README in step)."""
+    lines = ["| failure_reason | meaning |", "|---|---|"]
+    for r in FAILURE_REASONS:
+        value = f"{r.name}:<segment>" if r.per_segment else r.name
+        lines.append(f"| `{value}` | {r.meaning} |")
+    return "\n".join(lines)

@@ -1,0 +1,172 @@
+"""The input contract of ``graspbench-report``: it reads JSONL or Parquet records from a folder it never
+writes to; bad input stops with one line ``graspbench-report: error: ...``, exit status 2, and no output
+folder created."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from report_data import study
+
+from graspbench.cli import report_main
+from graspbench.experiment.store import RecordStore, read_records
+
+REPO = Path(__file__).resolve().parents[1]
+COMMITTED = REPO / "results" / "paper"
+TABLE_FILES = ("tables.md", "tables.tex", "tables_long.csv", "summary.csv", "paired_tests.csv")
+
+
+def _listing(folder: Path) -> list[tuple[str, int, int]]:
+    return sorted(
+        (str(p.relative_to(folder)), p.stat().st_size, p.stat().st_mtime_ns) for p in folder.rglob("*")
+    )
+
+
+def _fails(argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]) -> str:
+    with pytest.raises(SystemExit) as exit_:
+        report_main(argv)
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("graspbench-report: error: "), err
+    assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+def _run_folder(path: Path, frame: pd.DataFrame) -> Path:
+    """A run folder as a study leaves it: meta.json, records.jsonl (one line per trial), .lock."""
+    store = RecordStore(path, settings={"name": "test"})
+    keys = ["task", "variant", "object", "receiver", "trial", "seed"]
+    for key, rows in frame.groupby(keys, sort=False, dropna=False):
+        k = dict(zip(keys, key, strict=True))
+        k["receiver"] = None if pd.isna(k["receiver"]) else k["receiver"]
+        store.append(
+            k, [{str(c): v for c, v in r.items()} for r in rows.drop(columns=keys).to_dict("records")]
+        )
+    store.close()
+    return path
+
+
+@pytest.fixture(scope="module")
+def frame() -> pd.DataFrame:
+    return study(pour_start_rate=0.9, n=12)
+
+
+@pytest.fixture
+def run_dir(tmp_path: Path, frame: pd.DataFrame) -> Path:
+    return _run_folder(tmp_path / "run", frame)
+
+
+# ----------------------------------------------------------------------------------------- what works
+def test_committed_results_rebuild_to_the_committed_tables(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    before = _listing(COMMITTED)
+    out = tmp_path / "rebuilt"
+    report_main([str(COMMITTED), "--out", str(out)])
+    assert "18750 records" in capsys.readouterr().out
+    for name in TABLE_FILES:
+        assert (out / name).read_bytes() == (COMMITTED / name).read_bytes(), name
+    assert _listing(COMMITTED) == before  # nothing written, no lock taken
+
+
+def test_jsonl_folder_is_only_read(run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (run_dir / ".lock").unlink()
+    before = _listing(run_dir)
+    report_main([str(run_dir), "--out", str(tmp_path / "out")])
+    assert _listing(run_dir) == before
+    assert (tmp_path / "out" / "report.md").is_file()
+    assert "graspbench-report: " in capsys.readouterr().out
+
+
+def test_jsonl_and_parquet_give_the_same_report(run_dir: Path, tmp_path: Path) -> None:
+    exported = tmp_path / "exported"
+    RecordStore(run_dir, settings=None, read_only=True).export(exported)
+    (exported / "records.csv").unlink()
+    pd.testing.assert_frame_equal(read_records(exported), read_records(run_dir))
+    report_main([str(run_dir), "--out", str(tmp_path / "a")])
+    report_main([str(exported), "--out", str(tmp_path / "b")])
+    for name in TABLE_FILES:
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+
+
+def test_default_output_is_the_report_folder_of_the_run(run_dir: Path) -> None:
+    report_main([str(run_dir)])
+    assert (run_dir / "report" / "tables.md").is_file()
+
+
+# ----------------------------------------------------------------------------------------- bad input
+def test_usage_error_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    _fails([], "required: run_dir", capsys)
+
+
+def test_missing_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _fails([str(tmp_path / "nope"), "--out", str(tmp_path / "out")], "does not exist", capsys)
+    assert not (tmp_path / "out").exists()
+
+
+def test_folder_without_records(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "run").mkdir()
+    _fails(
+        [str(tmp_path / "run"), "--out", str(tmp_path / "out")],
+        "expected records.jsonl or records.parquet",
+        capsys,
+    )
+    assert not (tmp_path / "out").exists() and list((tmp_path / "run").iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "content", [b"", b"\n", b'{"key": {"task": "pick'], ids=["empty", "blank", "half_line"]
+)
+def test_empty_jsonl(tmp_path: Path, content: bytes, capsys: pytest.CaptureFixture[str]) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "records.jsonl").write_bytes(content)
+    _fails([str(run)], "holds no records", capsys)
+    assert sorted(p.name for p in run.iterdir()) == ["records.jsonl"]  # no report/ folder, no lock
+
+
+def test_empty_parquet(tmp_path: Path, frame: pd.DataFrame, capsys: pytest.CaptureFixture[str]) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    frame.iloc[:0].to_parquet(run / "records.parquet")
+    _fails([str(run), "--out", str(tmp_path / "out")], "holds no records", capsys)
+    assert not (tmp_path / "out").exists()
+
+
+def test_corrupt_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "records.parquet").write_bytes(b"not parquet at all")
+    _fails([str(run), "--out", str(tmp_path / "out")], "cannot read", capsys)
+    (run / "records.jsonl").write_text("{not json}\n")
+    _fails([str(run), "--out", str(tmp_path / "out")], "line 1 is corrupt", capsys)
+    assert not (tmp_path / "out").exists()
+
+
+def test_records_without_a_required_column(
+    tmp_path: Path, frame: pd.DataFrame, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    frame.drop(columns=["success"]).to_parquet(run / "records.parquet")
+    _fails([str(run), "--out", str(tmp_path / "out")], "lack columns ['success']", capsys)
+    assert not (tmp_path / "out").exists()
+
+
+def test_unwritable_output(run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    _fails([str(run_dir), "--out", str(blocker / "out")], "report folder", capsys)
+    assert blocker.read_text() == "not a folder"
+
+
+def test_unwritable_default_output_names_the_way_out(
+    run_dir: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (run_dir / "report").write_text("a file where the default report folder would go")
+    line = _fails([str(run_dir)], "not writable", capsys)
+    assert "pass --out DIR" in line

@@ -1,0 +1,167 @@
+"""Tests of graspbench.report.paper: the paper's tables beside the published figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from report_data import hand_records, row
+
+from graspbench.errors import AssetError, ConfigError
+from graspbench.report.formats import to_latex, to_long, to_markdown
+from graspbench.report.paper import (
+    load_paper_tables,
+    paper_tables,
+    table_all,
+    table_I,
+    table_II,
+    table_pour,
+)
+from graspbench.report.records import summary
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def paper() -> pd.DataFrame:
+    return load_paper_tables()
+
+
+@pytest.fixture(scope="module")
+def hand() -> pd.DataFrame:
+    return hand_records()
+
+
+def test_load_paper_tables_default_and_shipped_copy(paper: pd.DataFrame) -> None:
+    assert len(paper) == 57
+    assert set(paper["table"]) == {"I", "II", "III", "IV", "V"}
+    assert (paper.loc[paper["task"] == "pick_place", "receiver"] == "").all()
+    shipped = load_paper_tables(REPO / "results" / "reference" / "paper_tables.csv")
+    pd.testing.assert_frame_equal(shipped, paper)
+    # The published table II best rows repeat table I's goal column.
+    best = paper[(paper["table"] == "II") & (paper["selection"] == "best")].set_index("object")
+    goal = paper[(paper["table"] == "I") & (paper["selection"] == "goal")].set_index("object")
+    assert np.allclose(best.loc[goal.index, "success"], goal["success"])
+
+
+def test_load_paper_tables_falls_back_to_results_copy(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    root = tmp_path / "checkout"
+    (root / "assets").mkdir(parents=True)
+    ref = root / "results" / "reference"
+    ref.mkdir(parents=True)
+    text = (REPO / "results" / "reference" / "paper_tables.csv").read_text()
+    (ref / "paper_tables.csv").write_text(text.replace("0.96,2.62,1.56", "0.5,2.62,1.56"))
+    monkeypatch.setenv("GRASPBENCH_ROOT", str(root))  # no ../shared beside this root
+    paper = load_paper_tables()
+    sel = (paper["table"] == "I") & (paper["object"] == "master_chef_can") & (paper["selection"] == "goal")
+    row = paper[sel]
+    assert float(row["success"].iloc[0]) == 0.5
+
+
+def test_load_paper_tables_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(AssetError, match="does not exist"):
+        load_paper_tables(tmp_path / "nope.csv")
+
+
+# -------------------- tables
+
+
+def test_table_I_cells_and_long(hand: pd.DataFrame, paper: pd.DataFrame) -> None:
+    t = table_I(hand, paper)
+    assert list(t.cells.index) == ["Master Chef"]
+    assert t.cells.loc["Master Chef", ("Success", "Goal")] == "80% [49\u201394] (96%)"
+    assert t.cells.loc["Master Chef", ("Hand Disp.(m)", "Goal")] == "2.35 (2.62)"
+    assert t.cells.loc["Master Chef", ("Plan time (s)", "Start")] == f"{np.mean([1, 2, 10]):.2f} (1.71)"
+    assert [c[1] for c in t.cells.columns[:3]] == ["Goal", "Start", "Avg"]
+    long = to_long([t])
+    hit = long[(long["selection"] == "goal") & (long["metric"] == "success")].iloc[0]
+    assert (hit["ours"], hit["paper"], hit["ours_n"], hit["ours_successes"]) == (0.8, 0.96, 10, 8)
+    assert hit["ours_low"] == pytest.approx(0.4902, abs=5e-5)
+    disp = long[(long["selection"] == "goal") & (long["metric"] == "hand_disp_m")].iloc[0]
+    assert disp["ours"] == pytest.approx(2.35) and disp["paper"] == pytest.approx(2.62)
+
+
+def test_table_I_paper_object_order(paper: pd.DataFrame) -> None:
+    rows = [
+        row(object=o, trial=0, selection="avg")
+        for o in ("yellow_cone", "pringles", "master_chef_can", "odd_thing")
+    ]
+    t = table_I(pd.DataFrame(rows), paper)
+    assert list(t.cells.index) == ["Master Chef", "Pringles", "Yellow cone", "Odd thing"]
+    assert t.cells.loc["Odd thing", ("Success", "Avg")] == "100% [21\u2013100]"  # no published figure
+
+
+def test_table_II_best_is_avg_and_paper_best(hand: pd.DataFrame, paper: pd.DataFrame) -> None:
+    worst = [row(trial=i, selection="worst", success=i < 3) for i in range(10)]
+    t = table_II(pd.concat([hand, pd.DataFrame(worst)], ignore_index=True), paper)
+    assert list(t.cells.index) == [("Master Chef", "best (avg)"), ("Master Chef", "worst")]
+    assert t.cells.loc[("Master Chef", "best (avg)"), "Success"] == "90% [60\u201398] (96%)"
+    assert str(t.cells.loc[("Master Chef", "worst"), "Success"]).endswith("(41%)")
+    assert t.cells.loc[("Master Chef", "worst"), "Plan time (s)"] == "1.00 (2.65)"
+    assert "goal column" in t.caption and "successful trials" in t.caption
+
+
+def test_table_pour_counts(paper: pd.DataFrame) -> None:
+    rows = []
+    for obj, k in (("white_cup", 9), ("pringles", 7)):
+        for sel in ("start", "goal"):
+            for i in range(10):
+                ok = i < (k if sel == "start" else 5)
+                rows.append(
+                    row(
+                        task="pour",
+                        variant="pour",
+                        object=obj,
+                        receiver="red_cup",
+                        trial=i,
+                        selection=sel,
+                        success=ok,
+                    )
+                )
+    t = table_pour(pd.DataFrame(rows), paper, "red_cup")
+    assert t.key == "III"
+    assert list(t.cells.index) == ["Pringles", "White cup"]
+    assert [c[1] for c in t.cells.columns[:2]] == ["Goal", "Start"]
+    assert t.cells.loc["Pringles", ("Success", "Start")] == "7/10 (250/250)"
+    assert t.cells.loc["White cup", ("Success", "Goal")] == "5/10 (230/250)"
+    assert table_pour(pd.DataFrame(rows), paper, "red_bowl").empty
+    with pytest.raises(ConfigError, match="valid receivers are: red_cup, red_plate, red_bowl"):
+        table_pour(pd.DataFrame(rows), paper, "blue_cup")
+
+
+def test_partial_study_renders(paper: pd.DataFrame) -> None:
+    rows = [
+        row(trial=i, selection=s, success=(i + j) % 3 > 0)
+        for i in range(4)
+        for j, s in enumerate(("start", "avg"))
+    ]
+    tables = paper_tables(pd.DataFrame(rows), paper)
+    assert [t.key for t in tables] == ["I", "II", "III", "IV", "V", "S1"]
+    t1, t2 = tables[0], tables[1]
+    assert [c[1] for c in t1.cells.columns] == ["Start", "Avg"] * 3
+    assert list(t2.cells.index) == [("Master Chef", "best (avg)")]
+    assert all(t.empty for t in tables[2:5])
+    for t in tables:
+        md, tex = to_markdown(t), to_latex(t)
+        assert md.startswith(f"**Table {t.key}.**")
+        assert r"\toprule" in tex and r"\bottomrule" in tex
+    assert "No matching records" in to_markdown(tables[2])
+
+
+def test_empty_records_render() -> None:
+    empty = pd.DataFrame(columns=list(row().keys()))
+    assert summary(empty).empty
+    for t in paper_tables(empty, load_paper_tables()):
+        assert t.empty
+        assert "\\midrule" in to_latex(t)
+
+
+def test_table_all_lists_every_selection(hand: pd.DataFrame) -> None:
+    extra = pd.DataFrame([row(trial=i, selection="random", success=i < 5) for i in range(10)])
+    t = table_all(pd.concat([hand, extra], ignore_index=True))
+    assert list(t.cells.columns) == ["Start", "Goal", "Avg", "Random"]
+    assert t.cells.iloc[0]["Random"] == "50% [24\u201376] 5/10"

@@ -1,0 +1,119 @@
+"""Tests of graspbench.report.write and of the report package's shape (one preparation, no simulator)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from report_data import study
+
+import graspbench.report
+from graspbench.errors import ConfigError
+from graspbench.report import records as records_module
+from graspbench.report.claims import claims
+from graspbench.report.paper import load_paper_tables
+from graspbench.report.write import REPORT_FILES, write_report
+
+
+@pytest.fixture(scope="module")
+def paper() -> pd.DataFrame:
+    return load_paper_tables()
+
+
+def test_write_report_writes_everything(tmp_path: Path, paper: pd.DataFrame) -> None:
+    df = study(pour_start_rate=0.9, n=12)
+    meta = {"command": "graspbench +experiment=smoke", "wall time [s]": 12.5}
+    written = write_report(df, tmp_path / "out", paper=paper, meta=meta)
+    names = {p.name for p in written}
+    expected = {
+        "tables.md",
+        "tables.tex",
+        "summary.csv",
+        "tables_long.csv",
+        "paired_tests.csv",
+        "report.md",
+        "success_by_object.png",
+        "disp_time.png",
+    }
+    assert names == expected
+    out = tmp_path / "out"
+    assert sorted(p.name for p in out.iterdir()) == sorted(expected)  # no temporary files left
+    for p in written:
+        assert p.stat().st_size > 0
+    for png in ("success_by_object.png", "disp_time.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    report = (out / "report.md").read_text()
+    for c in claims(df):
+        assert f"**{c.key} — " in report and c.text in report
+    assert (
+        "graspbench +experiment=smoke" in report and "![success_by_object](success_by_object.png)" in report
+    )
+    assert "**Table I.**" in report and "**Table III.**" in report
+    tex = (out / "tables.tex").read_text()
+    assert tex.count(r"\toprule") == tex.count(r"\bottomrule") >= 3
+    long = pd.read_csv(out / "tables_long.csv")
+    assert {"ours", "paper", "ours_low", "ours_high", "metric", "table"} <= set(long.columns)
+    tests = pd.read_csv(out / "paired_tests.csv")
+    assert "all" in set(tests["object"])
+    summ = pd.read_csv(out / "summary.csv")
+    assert len(summ) == 2 * 5 + 3
+    assert names == set(REPORT_FILES)
+
+
+def test_records_are_prepared_once(
+    tmp_path: Path, paper: pd.DataFrame, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls = []
+    normalize = records_module._normalize
+
+    def counting(frame: pd.DataFrame) -> pd.DataFrame:
+        calls.append(len(frame))
+        return normalize(frame)
+
+    monkeypatch.setattr(records_module, "_normalize", counting)
+    write_report(study(pour_start_rate=0.9, n=12), tmp_path / "out", paper=paper)
+    assert len(calls) == 1
+
+
+def test_bad_records_create_no_folder(tmp_path: Path, paper: pd.DataFrame) -> None:
+    with pytest.raises(ConfigError, match="lack columns"):
+        write_report(study(n=2).drop(columns=["success"]), tmp_path / "out", paper=paper)
+    assert not (tmp_path / "out").exists()
+
+
+def test_public_names_are_exported() -> None:
+    for name in graspbench.report.__all__:
+        assert hasattr(graspbench.report, name), name
+    assert {"write_report", "prepare_records", "wilson_interval", "paired_tests"} <= set(
+        graspbench.report.__all__
+    )
+
+
+_NO_SIMULATOR = """
+import sys
+from pathlib import Path
+
+sys.path.insert(0, sys.argv[1])
+from report_data import study
+
+from graspbench.report import write_report
+
+write_report(study(n=3), Path(sys.argv[2]))
+heavy = ("mujoco", "ompl", "mink", "graspbench.robot", "graspbench.world", "graspbench.planning")
+loaded = sorted(m for m in sys.modules if m.startswith(heavy))
+assert not loaded, loaded
+"""
+
+
+def test_writing_a_report_loads_no_simulator(tmp_path: Path) -> None:
+    here = str(Path(__file__).resolve().parent)
+    res = subprocess.run(
+        [sys.executable, "-c", _NO_SIMULATOR, here, str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
