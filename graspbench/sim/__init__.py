@@ -1,0 +1,28 @@
+"""Physics execution of planned tasks in MuJoCo: the executed verdict.
+
+- :mod:`~graspbench.sim.config`: :class:`ExecConfig`, every threshold and setting.
+- :mod:`~graspbench.sim.model`: the physics scene of a world (:func:`build_physics_model`).
+- :mod:`~graspbench.sim.timing`: time parameterization under joint limits (toppra).
+- :mod:`~graspbench.sim.execute`: :func:`execute` a plan's segments → :class:`Execution`.
+- :mod:`~graspbench.sim.checks`: the named checks and the ``exec_*`` failure reasons.
+- :mod:`~graspbench.sim.scenario`: hand-made IK segments for tests and benchmarks.
+"""
+
+from graspbench.sim.checks import EXEC_FAILURES
+from graspbench.sim.config import ExecConfig
+from graspbench.sim.execute import PHASES, Execution, PhaseRecord, execute
+from graspbench.sim.model import PhysicsModel, build_physics_model
+from graspbench.sim.timing import TimedPath, time_parameterize
+
+__all__ = [
+    "EXEC_FAILURES",
+    "PHASES",
+    "ExecConfig",
+    "Execution",
+    "PhaseRecord",
+    "PhysicsModel",
+    "TimedPath",
+    "build_physics_model",
+    "execute",
+    "time_parameterize",
+]

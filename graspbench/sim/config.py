@@ -1,0 +1,277 @@
+"""Settings of the physics execution: solver, contacts, hand, timing limits and success thresholds.
+
+Every number the executed verdict depends on lives in :class:`ExecConfig`, so a study can state
+(and override) them in one config group. Defaults and their sources:
+
+- Success thresholds follow the peers (``../shared/reference/physics-and-benchmarks.md``): held
+  drift ≤ 1 cm and ≤ 10° (issue 11), placed within 2 cm (Isaac Lab Lift, ManiSkill PickCube
+  2.5 cm), at rest below 1 cm/s (ManiSkill PlaceSphere), ≥ 90 % of 20 content particles poured
+  (RLBench pours 20 drops).
+- Joint velocity limits: the public LWA4D URDF (``reference/lwa4d.md``).
+- Joint acceleration limits: no public LWA4D figure was found; **assumed** so that each joint
+  reaches its URDF speed in 0.5 s (a = 2·v_max), see ``assets/lwa4_mjcf/README.md``.
+- Finger torques: Schunk SDH-2 product data as quoted for the hand (proximal 2.1 N·m, distal
+  1.4 N·m); no retrievable copy of the datasheet was found, so these are a documented
+  **assumption** (see ``assets/lwa4_mjcf/README.md``, section *Physics execution*).
+- Contact settings follow MuJoCo's "preventing slip" guidance: elliptic friction cones with a
+  raised ``impratio``, condim 4 (torsional friction) on the finger pads; the values were chosen by
+  the measurements recorded in ``assets/lwa4_mjcf/README.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from graspbench.errors import ConfigError
+
+LWA4_VELOCITY_LIMITS: tuple[float, ...] = (0.436, 0.436, 0.419, 0.419, 0.436, 1.257, 1.257)
+"""Joint speed limits of the LWA4D [rad/s] (public URDF, ipa320/schunk_modular_robotics)."""
+
+LWA4_ACCELERATION_LIMITS: tuple[float, ...] = tuple(round(2.0 * v, 3) for v in LWA4_VELOCITY_LIMITS)
+"""Joint acceleration limits [rad/s²]: an assumption (full speed within 0.5 s), no public figure."""
+
+SDH2_TORQUE_PROXIMAL_NM = 2.1
+"""Largest torque of an SDH-2 proximal finger joint [N·m] (assumed from the Schunk product data)."""
+
+SDH2_TORQUE_DISTAL_NM = 1.4
+"""Largest torque of an SDH-2 distal finger joint [N·m] (assumed from the Schunk product data)."""
+
+INTEGRATORS = ("implicitfast", "implicit", "euler", "rk4")
+_POSITIVE = (
+    "timestep", "tolerance", "impratio", "finger_torque_proximal", "finger_torque_distal", "finger_kp",
+    "close_speed", "squeeze", "stall_speed", "close_timeout_s", "open_s", "settle_timeout_s", "settle_tol",
+    "rest_timeout_s", "time_step_traj", "held_drift_m", "held_drift_deg", "drop_distance_m", "knock_m",
+    "knock_deg", "place_error_m", "tilt_deg", "rest_speed", "rest_angular_speed", "particle_radius",
+    "sleep_tolerance", "particle_density", "shell_wall", "contact_force_n", "max_sim_s",
+)  # fmt: skip
+_NON_NEGATIVE = (
+    "pour_dwell_s", "particle_settle_s", "particle_margin", "particle_damping", "servo_ki",
+    "servo_integral_max",
+)  # fmt: skip
+SOLVERS = ("newton", "cg", "pgs")
+CONES = ("elliptic", "pyramidal")
+
+
+@dataclass(frozen=True)
+class ExecConfig:
+    """Physics-execution settings (lengths [m], angles [deg], times [s], forces [N], torques [N·m]).
+
+    Attributes:
+        timestep: Simulation time step [s].
+        integrator: MuJoCo integrator (implicitfast | implicit | euler | rk4).
+        solver: Constraint solver (newton | cg | pgs).
+        iterations: Largest number of solver iterations per step.
+        ls_iterations: Largest number of line-search iterations per solver iteration.
+        tolerance: Solver tolerance (early exit).
+        cone: Friction cone (elliptic | pyramidal); impratio > 1 needs elliptic.
+        impratio: Ratio of frictional to normal impedance (higher resists slow slip).
+        noslip_iterations: Post-solve no-slip iterations (0: off).
+        sleep: Let bodies at rest sleep (MuJoCo skips their collisions and dynamics until touched).
+        sleep_tolerance: Speed below which a body may fall asleep (MuJoCo's ``sleep_tolerance``).
+        pad_friction: Sliding, torsional [m] and rolling [m] friction of the finger pads.
+        pad_condim: Contact dimensionality of the pads (4: with torsional friction).
+        pad_solref: Contact time constant [s] and damping ratio of the pads.
+        pad_solimp: Impedance (d0, dwidth, width [m]) of the pad contacts.
+        pad_size: Half sizes of a pad box (thickness, width, length) [m].
+        object_friction: Sliding, torsional and rolling friction of the manipulated object.
+        finger_torque_proximal: Force limit of the proximal finger actuators [N·m].
+        finger_torque_distal: Force limit of the distal finger actuators [N·m].
+        finger_kp: Position gain of the finger servos [N·m/rad].
+        close_speed: Speed of the closing finger set points [rad/s].
+        squeeze: Set point beyond a finger's contact angle once it touches the object [rad].
+        stall_speed: Finger joint speed below which a closed finger counts as stalled [rad/s].
+        close_timeout_s: Longest closing phase [s] (exec_timeout beyond).
+        open_s: Duration of the opening phase [s].
+        settle_timeout_s: Longest wait for the arm to reach the end of a segment [s].
+        settle_tol: Joint error [rad] within which the arm has reached a segment's end.
+        rest_timeout_s: Longest wait for a released object to come to rest [s].
+        pour_dwell_s: Time the poured object is held at the pouring pose [s].
+        particle_settle_s: Time given to the particles to settle after the pour [s].
+        velocity_limits: Joint speed limits of the arm (7 values) [rad/s].
+        acceleration_limits: Joint acceleration limits of the arm (7 values) [rad/s²].
+        time_step_traj: Sampling period of the timed trajectory fed to the servos [s].
+        servo_ki: Integral gain of the arm's position control [1/s] (removes the steady error a
+            payload leaves on the position servos; 0 turns it off).
+        servo_integral_max: Largest integral correction of a joint set point [rad].
+        held_drift_m: Largest drift of the object's position in the hand while held [m].
+        held_drift_deg: Largest drift of the object's orientation in the hand while held [deg].
+        drop_distance_m: Drift beyond which the object counts as dropped [m].
+        knock_m: Largest displacement of the object by the hand before closing [m].
+        knock_deg: Largest rotation of the object by the hand before closing [deg].
+        place_error_m: Largest distance of the placed object from its goal position [m].
+        tilt_deg: Largest tilt of the placed object's axis from its goal axis [deg].
+        rest_speed: Speed below which the placed object is at rest [m/s].
+        rest_angular_speed: Angular speed below which the placed object is at rest [rad/s].
+        pour_fraction: Smallest fraction of the particles that must end in the receiver.
+        n_particles: Content particles of a poured object (0: none).
+        particle_radius: Radius of a content particle [m].
+        particle_density: Density of the particles [kg/m³].
+        particle_friction: Sliding, torsional and rolling friction of the particles.
+        particle_margin: Contact margin of the particles (early contact against tunnelling) [m].
+        particle_solref: Contact time constant [s] and damping ratio of the particles (stiff, so
+            that a falling particle stops within a thin wall).
+        particle_solimp: Impedance (d0, dwidth, width [m]) of the particle contacts.
+        particle_condim: Contact dimensionality of the particles: 1 (frictionless, a liquid-like
+            content) or 3, 4, 6 (with friction, a granular content).
+        particle_rotation: Particles rotate (a free joint each); without, they only translate
+            (three slide joints each: half the degrees of freedom, sliding grains that never roll).
+        particle_damping: Viscous damping of each particle's motion [N·s/m] (drag of the content).
+        shell_wall: Wall thickness of the hollow shell given to a closed poured object [m].
+        contact_force_n: Largest contact force of arm or hand on table, torso, fixture or receiver [N].
+        max_sim_s: Largest simulated time of one execution [s] (exec_timeout beyond).
+    """
+
+    timestep: float = 0.004
+    integrator: str = "implicitfast"
+    solver: str = "newton"
+    iterations: int = 30
+    ls_iterations: int = 10
+    tolerance: float = 1e-6
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    noslip_iterations: int = 0
+    sleep: bool = True
+    sleep_tolerance: float = 1e-3
+    pad_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+    pad_condim: int = 4
+    pad_solref: tuple[float, float] = (0.008, 1.0)
+    pad_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    pad_size: tuple[float, float, float] = (0.003, 0.006, 0.020)
+    object_friction: tuple[float, float, float] = (0.8, 0.005, 0.0001)
+    finger_torque_proximal: float = SDH2_TORQUE_PROXIMAL_NM
+    finger_torque_distal: float = SDH2_TORQUE_DISTAL_NM
+    finger_kp: float = 20.0
+    close_speed: float = 1.0
+    squeeze: float = 0.15
+    stall_speed: float = 0.02
+    close_timeout_s: float = 3.0
+    open_s: float = 0.6
+    settle_timeout_s: float = 2.0
+    settle_tol: float = 0.01
+    rest_timeout_s: float = 3.0
+    pour_dwell_s: float = 2.0
+    particle_settle_s: float = 1.0
+    velocity_limits: tuple[float, ...] = LWA4_VELOCITY_LIMITS
+    acceleration_limits: tuple[float, ...] = LWA4_ACCELERATION_LIMITS
+    time_step_traj: float = 0.02
+    servo_ki: float = 5.0
+    servo_integral_max: float = 0.05
+    held_drift_m: float = 0.01
+    held_drift_deg: float = 10.0
+    drop_distance_m: float = 0.05
+    knock_m: float = 0.01
+    knock_deg: float = 5.0
+    place_error_m: float = 0.02
+    tilt_deg: float = 10.0
+    rest_speed: float = 0.01
+    rest_angular_speed: float = 0.1
+    pour_fraction: float = 0.9
+    n_particles: int = 20
+    particle_radius: float = 0.006
+    particle_density: float = 1000.0
+    particle_friction: tuple[float, float, float] = (0.5, 0.005, 0.0001)
+    particle_margin: float = 0.001
+    particle_solref: tuple[float, float] = (0.008, 1.0)
+    particle_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    particle_condim: int = 3
+    particle_rotation: bool = False
+    particle_damping: float = 0.002
+    shell_wall: float = 0.004
+    contact_force_n: float = 30.0
+    max_sim_s: float = 120.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, list):  # configs may hand in lists: store tuples (hashable, frozen)
+                object.__setattr__(self, f.name, tuple(v))
+        _choice("integrator", self.integrator, INTEGRATORS)
+        _choice("solver", self.solver, SOLVERS)
+        _choice("cone", self.cone, CONES)
+        for name in _POSITIVE:
+            _positive(name, getattr(self, name))
+        for name in _NON_NEGATIVE:
+            _non_negative(name, getattr(self, name))
+        for name in ("sleep", "particle_rotation"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"exec.{name} must be true or false, got {getattr(self, name)!r}")
+        for name in ("iterations", "ls_iterations"):
+            if not isinstance(getattr(self, name), int) or getattr(self, name) <= 0:
+                raise ConfigError(f"exec.{name} must be a positive integer, got {getattr(self, name)!r}")
+        for name in ("noslip_iterations", "n_particles"):
+            if not isinstance(getattr(self, name), int) or getattr(self, name) < 0:
+                raise ConfigError(f"exec.{name} must be a non-negative integer, got {getattr(self, name)!r}")
+        if self.timestep > 0.01:
+            raise ConfigError(f"exec.timestep must be at most 0.01 s, got {self.timestep}")
+        if self.time_step_traj < self.timestep:
+            raise ConfigError(
+                f"exec.time_step_traj ({self.time_step_traj}) must not be below exec.timestep "
+                f"({self.timestep})"
+            )
+        if self.cone == "pyramidal" and self.impratio > 1.0:
+            raise ConfigError("exec.impratio > 1 needs exec.cone = elliptic (MuJoCo's guidance)")
+        for name in ("pad_condim", "particle_condim"):
+            if getattr(self, name) not in (1, 3, 4, 6):
+                raise ConfigError(f"exec.{name} must be one of 1, 3, 4, 6, got {getattr(self, name)}")
+        if not 0.0 < self.pour_fraction <= 1.0:
+            raise ConfigError(f"exec.pour_fraction must be in (0, 1], got {self.pour_fraction}")
+        if self.drop_distance_m <= self.held_drift_m:
+            raise ConfigError(
+                f"exec.drop_distance_m ({self.drop_distance_m}) must exceed exec.held_drift_m "
+                f"({self.held_drift_m})"
+            )
+        _vector("pad_friction", self.pad_friction, 3)
+        _vector("object_friction", self.object_friction, 3)
+        _vector("particle_friction", self.particle_friction, 3)
+        _vector("pad_solref", self.pad_solref, 2)
+        _vector("particle_solref", self.particle_solref, 2)
+        _vector("pad_size", self.pad_size, 3)
+        _vector("velocity_limits", self.velocity_limits, 7)
+        _vector("acceleration_limits", self.acceleration_limits, 7)
+        for name in ("pad_solimp", "particle_solimp"):
+            d0, d1, _ = (float(x) for x in _vector(name, getattr(self, name), 3))
+            if not (0.0 < d0 < 1.0 and 0.0 < d1 < 1.0):
+                raise ConfigError(f"exec.{name} impedances must be in (0, 1), got {getattr(self, name)}")
+        for name in ("pad_solref", "particle_solref"):
+            if getattr(self, name)[0] < 2 * self.timestep:
+                raise ConfigError(
+                    f"exec.{name} time constant ({getattr(self, name)[0]}) must be at least twice the "
+                    f"time step ({self.timestep})"
+                )
+
+    @property
+    def solver_enum(self) -> int:
+        """MuJoCo's solver enum value."""
+        import mujoco
+
+        return int({"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
+                    "pgs": mujoco.mjtSolver.mjSOL_PGS}[self.solver])  # fmt: skip
+
+
+def _choice(name: str, value: object, valid: tuple[str, ...]) -> None:
+    if value not in valid:
+        raise ConfigError(f"exec.{name} {value!r} is not valid; valid values are: {', '.join(valid)}")
+
+
+def _positive(name: str, value: object) -> None:
+    if (
+        not isinstance(value, int | float)
+        or isinstance(value, bool)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise ConfigError(f"exec.{name} must be a positive number, got {value!r}")
+
+
+def _non_negative(name: str, value: object) -> None:
+    if not isinstance(value, int | float) or isinstance(value, bool) or not math.isfinite(value) or value < 0:
+        raise ConfigError(f"exec.{name} must be a non-negative number, got {value!r}")
+
+
+def _vector(name: str, value: object, n: int) -> tuple[float, ...]:
+    if not isinstance(value, tuple) or len(value) != n:
+        raise ConfigError(f"exec.{name} must be {n} numbers, got {value!r}")
+    for v in value:
+        _positive(name, v)
+    return value

@@ -1,0 +1,622 @@
+"""Execution of a planned task in MuJoCo physics: the executed verdict.
+
+Phases, in order (pouring has no release: its plan carries the object home):
+
+``approach`` (reach + approach segments) → ``close`` → ``lift`` → ``transport`` → ``place`` or
+``pour`` → ``open`` → ``retreat`` → ``home``.
+
+The arm tracks each segment's joint path, timed under the joint velocity and acceleration limits
+(:mod:`graspbench.sim.timing`), with its position servos and gravity compensation: every control
+interval (``time_step_traj``) holds the reference at the interval's middle plus a velocity
+feed-forward that cancels the joint damping's lag, and a slow integral term removes the steady
+error a payload leaves. After a segment the arm must converge to the segment's end within
+``settle_timeout_s``. The hand closes by moving its finger set points
+from the preshape towards the closed hand; a finger that touches the object keeps a set point
+``squeeze`` beyond its angle at contact (the force-limited servo then presses with up to the
+SDH-2 torque), and closing ends when the fingers stall. Throughout, the checks of
+:mod:`graspbench.sim.checks` watch the object and the contacts; a final ``settle`` phase waits
+for the released object to come to rest (pick-and-place) or the content to settle (pouring)
+before the end state is judged.
+
+A :class:`~graspbench.sim.model.PhysicsModel` holds one simulation state: use one per worker.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from graspbench import spatial
+from graspbench.errors import ConfigError
+from graspbench.robot.hand import closed_hand_qpos
+from graspbench.sim import checks
+from graspbench.sim.config import ExecConfig
+from graspbench.sim.model import N_ARM, PhysicsModel, object_pose, particle_positions, reset
+from graspbench.sim.timing import time_parameterize
+
+PHASES: tuple[str, ...] = (
+    "approach",
+    "close",
+    "lift",
+    "transport",
+    "place",
+    "pour",
+    "open",
+    "retreat",
+    "home",
+)
+"""Phases of an execution, in order (a task uses ``place`` or ``pour``)."""
+
+PHASE_OF_SEGMENT: dict[str, str] = {
+    "reach": "approach",
+    "approach": "approach",
+    "lift": "lift",
+    "transport": "transport",
+    "place": "place",
+    "tilt": "pour",
+    "untilt": "pour",
+    "retreat": "retreat",
+    "return": "home",
+}
+"""Phase of each planned segment name (pipeline segment names)."""
+
+_SLIP_PHASES = ("lift", "transport", "pour", "home")  # held phases where the grasp is judged
+_SETTLE_S = 0.3  # rest of the scene before the arm moves [s]
+
+
+class SegmentLike(Protocol):
+    """What execution needs of a planned segment (``planning.pipeline.Segment`` fits)."""
+
+    @property
+    def name(self) -> str:
+        """Segment name (see :data:`PHASE_OF_SEGMENT`)."""
+        ...
+
+    @property
+    def path(self) -> np.ndarray:
+        """``(n, 7)`` joint path [rad]."""
+        ...
+
+    @property
+    def held(self) -> bool:
+        """Whether the object is held during the segment."""
+        ...
+
+
+@dataclass(frozen=True)
+class PhaseRecord:
+    """What happened in one phase.
+
+    Attributes:
+        name: Phase name (:data:`PHASES`).
+        sim_s: Simulated duration [s].
+        tracking_error_rad: Largest joint error of the arm against its timed set point [rad].
+        tracking_error_m: Largest distance of ``grasp_site`` from its set-point pose [m].
+    """
+
+    name: str
+    sim_s: float
+    tracking_error_rad: float
+    tracking_error_m: float
+
+
+@dataclass(frozen=True)
+class Execution:
+    """The executed verdict of one planned task.
+
+    Attributes:
+        success: Every phase completed and every check passed.
+        failure_reason: ``""`` or one of :data:`~graspbench.sim.checks.EXEC_FAILURES`.
+        failed_phase: Phase in which the failure was detected (``""`` on success).
+        slip_m: Largest drift of the object's position in the hand while held [m].
+        slip_deg: Largest drift of its orientation in the hand while held [deg].
+        place_error_m: Distance of the released object from its goal position [m] (NaN: none).
+        tilt_deg: Tilt of the released object's axis from its goal axis [deg] (NaN: none).
+        poured_fraction: Share of the particles in the receiver at the end (NaN: no particles).
+        spilled_fraction: Share of the particles neither in the receiver nor in the container.
+        spilled_transport_fraction: Share spilled before the pour (lift, transport).
+        spilled_tilting_fraction: Share spilled from the pour on.
+        grasp_shift_m: Distance of the object in the closed hand from its planned place in the
+            hand [m] (how far closing pushed it; NaN if the hand never closed).
+        max_lift_m: Largest rise of the object above its start height [m].
+        max_contact_force_n: Largest contact force of arm or hand on the environment [N].
+        tracking_error_rad: Largest joint tracking error over the motion phases [rad].
+        exec_sim_s: Simulated time [s].
+        exec_wall_s: Wall time of the execution [s].
+        phases: One record per phase executed.
+    """
+
+    success: bool
+    failure_reason: str
+    failed_phase: str
+    slip_m: float
+    slip_deg: float
+    place_error_m: float
+    tilt_deg: float
+    poured_fraction: float
+    spilled_fraction: float
+    spilled_transport_fraction: float
+    spilled_tilting_fraction: float
+    grasp_shift_m: float
+    max_lift_m: float
+    max_contact_force_n: float
+    tracking_error_rad: float
+    exec_sim_s: float
+    exec_wall_s: float
+    phases: tuple[PhaseRecord, ...] = field(default=(), repr=False)
+
+    def record(self) -> dict[str, Any]:
+        """The record columns of this execution, flat and JSON-ready.
+
+        Issue 11's columns (``exec_success`` … ``exec_wall_s``) and the spill split, the failed
+        phase, the largest tracking error and contact force.
+        """
+        return {
+            "exec_success": self.success,
+            "exec_failure_reason": self.failure_reason,
+            "slip_m": self.slip_m,
+            "place_error_m": self.place_error_m,
+            "tilt_deg": self.tilt_deg,
+            "poured_fraction": self.poured_fraction,
+            "spilled_fraction": self.spilled_fraction,
+            "exec_sim_s": self.exec_sim_s,
+            "exec_wall_s": self.exec_wall_s,
+            "spilled_transport_fraction": self.spilled_transport_fraction,
+            "spilled_tilting_fraction": self.spilled_tilting_fraction,
+            "exec_failed_phase": self.failed_phase,
+            "exec_tracking_error_rad": self.tracking_error_rad,
+            "exec_contact_force_n": self.max_contact_force_n,
+        }
+
+
+class _Failed(Exception):
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+def _hand_object_kin(pm: PhysicsModel) -> np.ndarray:
+    """Pose of the object in ``grasp_site`` from the last step's kinematics (as the checks see it)."""
+    d, b, sid = pm.data, pm.object_body, pm.grasp_site
+    R_h = d.site_xmat[sid].reshape(3, 3)
+    return spatial.make_T(R_h.T @ d.xmat[b].reshape(3, 3), R_h.T @ (d.xpos[b] - d.site_xpos[sid]))
+
+
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm of a short vector (cheaper than ``np.linalg.norm`` on the per-tick path)."""
+    return math.sqrt(float(v @ v))
+
+
+def _angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle [deg] of the rotation between two rotation matrices (trace(R_aᵀ R_b) = Σ R_a ∘ R_b)."""
+    c = (float(np.sum(R_a * R_b)) - 1.0) / 2.0
+    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
+
+
+def _axis_angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip(float(a @ b), -1.0, 1.0))))
+
+
+class _Run:
+    """State of one execution (the simulation, the checks' running values, the phase records)."""
+
+    def __init__(self, pm: PhysicsModel, cfg: ExecConfig, task: str) -> None:
+        self.pm = pm
+        self.cfg = cfg
+        self.task = task
+        m = pm.model
+        self.m, self.d = m, pm.data
+        self.kp = m.actuator_gainprm[:N_ARM, 0].copy()
+        self.ff = m.dof_damping[:N_ARM] / self.kp  # velocity feed-forward against joint damping
+        self.is_robot = np.zeros(m.ngeom, dtype=bool)
+        self.is_robot[pm.robot_geoms] = True
+        self.is_env = np.zeros(m.ngeom, dtype=bool)
+        self.is_env[pm.env_geoms] = True
+        self.is_object = np.zeros(m.ngeom, dtype=bool)
+        self.is_object[pm.object_geoms] = True
+        self.finger_of = np.full(m.ngeom, -1, dtype=int)
+        for k, gs in enumerate(pm.finger_geoms):
+            self.finger_of[gs] = k
+        self.is_hand = np.zeros(m.ngeom, dtype=bool)
+        self.is_hand[pm.hand_geoms] = True
+        self.hand_target = np.zeros(6)
+        self.phases: list[PhaseRecord] = []
+        self.phase = ""
+        self.phase_t0 = 0.0
+        self.track_rad = 0.0
+        self.track_m = 0.0
+        self.max_force = 0.0
+        self.max_lift = 0.0
+        self.T_start: np.ndarray | None = None
+        self.T_hand_object: np.ndarray | None = None
+        self.slip_m = 0.0
+        self.slip_deg = 0.0
+        self.slip_reason = ""
+        self.grasp_shift = float("nan")
+        self.exit_phase = np.full(pm.n_particles, -1, dtype=int)  # 0: before the pour, 1: from it on
+        self.pouring = False
+        self._force = np.zeros(6)
+        self.kin = mujoco.MjData(m)  # kinematics of the set points (Cartesian tracking error)
+        self.integral = np.zeros(N_ARM)
+        self.q_cmd = self.q_ref = pm.data.qpos[:N_ARM].copy()
+        self.qd_cmd = np.zeros(N_ARM)
+
+    # ------------------------------------------------------------------ phases and stepping
+    def begin(self, name: str) -> None:
+        self.end()
+        self.phase = name
+        self.phase_t0 = float(self.d.time)
+        self.track_rad = 0.0
+        self.track_m = 0.0
+
+    def end(self) -> None:
+        if self.phase:
+            self.phases.append(
+                PhaseRecord(self.phase, float(self.d.time) - self.phase_t0, self.track_rad, self.track_m)
+            )
+            self.phase = ""
+
+    def set_arm(self, q: np.ndarray, qd: np.ndarray, q_ref: np.ndarray | None = None) -> None:
+        """Command the arm: set point ``q`` [rad], feed-forward velocity ``qd`` [rad/s].
+
+        ``q_ref`` is where the arm should be at the end of the coming interval (default ``q``):
+        the servos' integral action works on the error against it.
+        """
+        self.q_cmd, self.qd_cmd = q, qd
+        self.q_ref = q if q_ref is None else q_ref
+
+    def set_hand(self, q_hand: np.ndarray) -> None:
+        self.hand_target = np.asarray(q_hand, dtype=float).copy()
+        self.d.ctrl[N_ARM : N_ARM + 6] = self.hand_target
+
+    def advance(self, seconds: float) -> None:
+        """Step the simulation ``seconds`` [s] (whole steps), then run the checks."""
+        n = max(1, round(seconds / self.m.opt.timestep))
+        # The arm's set point; MuJoCo clamps it to the actuators' ctrlrange (the joint limits).
+        self.d.ctrl[:N_ARM] = self.q_cmd + self.ff * self.qd_cmd + self.integral
+        mujoco.mj_step(self.m, self.d, nstep=n)
+        if self.d.time > self.cfg.max_sim_s:
+            raise _Failed("exec_timeout")
+        # Integral action of the arm servos (a payload would otherwise leave a steady error).
+        lim = self.cfg.servo_integral_max
+        self.integral += self.cfg.servo_ki * n * self.m.opt.timestep * (self.q_ref - self.d.qpos[:N_ARM])
+        np.clip(self.integral, -lim, lim, out=self.integral)
+        self.check()
+
+    # ------------------------------------------------------------------ checks on every tick
+    def contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        n = self.d.ncon
+        geom = self.d.contact.geom[:n] if n else np.zeros((0, 2), dtype=int)
+        return geom[:, 0], geom[:, 1]
+
+    def check(self) -> None:
+        """The checks of every control tick (object and hand poses of the last step's kinematics)."""
+        pm, cfg, d = self.pm, self.cfg, self.d
+        n = d.ncon
+        if n:
+            geom = d.contact.geom[:n]
+            g1, g2 = geom[:, 0], geom[:, 1]
+            harm = (self.is_robot[g1] & self.is_env[g2]) | (self.is_env[g1] & self.is_robot[g2])
+            if harm.any():
+                for i in np.nonzero(harm)[0]:
+                    mujoco.mj_contactForce(self.m, d, int(i), self._force)
+                    self.max_force = max(self.max_force, float(abs(self._force[0])))
+                if reason := checks.harmful_contact(self.max_force, cfg):
+                    raise _Failed(reason)
+        b = pm.object_body
+        p_obj, R_obj = d.xpos[b], d.xmat[b].reshape(3, 3)
+        if self.T_start is not None:
+            self.max_lift = max(self.max_lift, float(p_obj[2] - self.T_start[2, 3]))
+        if self.T_hand_object is None:
+            if self.T_start is not None and self.phase == "approach":
+                dp = _norm(p_obj - self.T_start[:3, 3])
+                if reason := checks.knocked(dp, _angle_deg(R_obj, self.T_start[:3, :3]), cfg):
+                    raise _Failed(reason)
+        elif self.phase in _SLIP_PHASES:
+            sid = pm.grasp_site
+            R_h = d.site_xmat[sid].reshape(3, 3)
+            dp = _norm(R_h.T @ (p_obj - d.site_xpos[sid]) - self.T_hand_object[:3, 3])
+            da = _angle_deg(R_h @ self.T_hand_object[:3, :3], R_obj)
+            self.slip_m, self.slip_deg = max(self.slip_m, dp), max(self.slip_deg, da)
+            if reason := checks.dropped(dp, cfg):
+                raise _Failed(reason)
+            self.slip_reason = self.slip_reason or checks.slipped(self.slip_m, self.slip_deg, cfg)
+        if pm.n_particles and pm.cavity is not None:
+            local = (d.xpos[pm.particle_bodies] - p_obj) @ R_obj
+            out = ~pm.cavity.contains(local, margin=cfg.particle_radius + cfg.particle_margin)
+            self.exit_phase[out & (self.exit_phase < 0)] = 1 if self.pouring else 0
+
+    def touching(self, mask: np.ndarray) -> bool:
+        """True if a geom of ``mask`` touches the object."""
+        g1, g2 = self.contacts()
+        return bool(np.any((mask[g1] & self.is_object[g2]) | (self.is_object[g1] & mask[g2])))
+
+    def fingers_touching(self) -> np.ndarray:
+        """(3,) which fingers touch the object."""
+        g1, g2 = self.contacts()
+        out = np.zeros(3, dtype=bool)
+        f = np.concatenate([self.finger_of[g1][self.is_object[g2]], self.finger_of[g2][self.is_object[g1]]])
+        out[f[f >= 0]] = True
+        return out
+
+    def track_errors(self, q_ref: np.ndarray, p_ref: np.ndarray | None) -> None:
+        """Update the phase's largest joint error [rad] and grasp-site error [m] (if ``p_ref``)."""
+        self.track_rad = max(self.track_rad, float(np.abs(self.d.qpos[:N_ARM] - q_ref).max()))
+        if p_ref is not None:
+            err = _norm(self.d.site_xpos[self.pm.grasp_site] - p_ref)
+            self.track_m = max(self.track_m, err)
+
+    # ------------------------------------------------------------------ the motions
+    def site_positions(self, Q: np.ndarray) -> np.ndarray:
+        """``(m, 3)`` world positions of ``grasp_site`` at arm configurations ``Q`` (m, 7) [m]."""
+        kin, sid = self.kin, self.pm.grasp_site
+        out = np.empty((Q.shape[0], 3))
+        for i, q in enumerate(Q):
+            kin.qpos[:N_ARM] = q
+            mujoco.mj_kinematics(self.m, kin)
+            out[i] = kin.site_xpos[sid]
+        return out
+
+    def follow(self, path: np.ndarray) -> None:
+        """Track one planned segment, then wait for the arm to settle at its end."""
+        cfg = self.cfg
+        tp = time_parameterize(path, cfg.velocity_limits, cfg.acceleration_limits, cfg.time_step_traj)
+        p_ref = self.site_positions(tp.q)
+        # Each control interval holds the reference at its middle: the best constant stand-in for
+        # the moving reference (the servos with velocity feed-forward follow their set point with
+        # almost no lag, so a set point at the interval's end would run the arm ahead).
+        q_cmd = 0.5 * (tp.q[1:] + tp.q[:-1])
+        qd_cmd = 0.5 * (tp.qd[1:] + tp.qd[:-1])
+        for k in range(1, tp.t.size):
+            self.set_arm(q_cmd[k - 1], qd_cmd[k - 1], tp.q[k])
+            self.advance(float(tp.t[k] - tp.t[k - 1]))
+            self.track_errors(tp.q[k], p_ref[k])
+        q_end = tp.q[-1]
+        self.set_arm(q_end, np.zeros(N_ARM))
+        t0 = float(self.d.time)
+        while np.max(np.abs(self.d.qpos[:N_ARM] - q_end)) > cfg.settle_tol:
+            if reason := checks.timed_out(float(self.d.time) - t0, cfg.settle_timeout_s):
+                raise _Failed(reason)
+            self.advance(cfg.time_step_traj)
+
+    def close(self, preshape: np.ndarray) -> None:
+        """Close the fingers until they stall on the object (see the module docstring)."""
+        cfg, d, pm = self.cfg, self.d, self.pm
+        q_closed = closed_hand_qpos()
+        direction = np.sign(q_closed - preshape)
+        span = float(np.max(np.abs(q_closed - preshape)[[0, 2, 4]]))
+        lam_rate = cfg.close_speed / max(span, 1e-6)
+        lam = 0.0
+        frozen = np.zeros(3, dtype=bool)
+        target = preshape.copy()
+        t0 = float(d.time)
+        still = 0.0
+        while True:
+            touching = self.fingers_touching()
+            for k in np.nonzero(touching & ~frozen)[0]:
+                j = [2 * k, 2 * k + 1]
+                target[j] = d.qpos[pm.hand_qpos[j]] + cfg.squeeze * direction[j]
+                frozen[k] = True
+            lam = min(1.0, lam + lam_rate * cfg.time_step_traj)
+            ramp = preshape + lam * (q_closed - preshape)
+            for k in np.nonzero(~frozen)[0]:
+                j = [2 * k, 2 * k + 1]
+                target[j] = ramp[j]
+            self.set_hand(target)
+            self.advance(cfg.time_step_traj)
+            speed = float(np.max(np.abs(d.qvel[pm.hand_dof])))
+            done_moving = bool(np.all(frozen)) or lam >= 1.0
+            still = still + cfg.time_step_traj if (done_moving and speed < cfg.stall_speed) else 0.0
+            if still >= 0.1:
+                return
+            if reason := checks.timed_out(float(d.time) - t0, cfg.close_timeout_s):
+                raise _Failed(reason)
+
+    def open(self, preshape: np.ndarray) -> None:
+        """Move the finger set points back to the preshape over ``open_s``."""
+        cfg = self.cfg
+        start = self.hand_target.copy()
+        n = max(1, round(cfg.open_s / cfg.time_step_traj))
+        for i in range(1, n + 1):
+            self.set_hand(start + (preshape - start) * i / n)
+            self.advance(cfg.time_step_traj)
+
+    def wait(self, seconds: float) -> None:
+        n = max(1, round(seconds / self.cfg.time_step_traj))
+        for _ in range(n):
+            self.advance(self.cfg.time_step_traj)
+
+    def wait_rest(self) -> None:
+        """Wait until the object is at rest (``rest_timeout_s`` at most)."""
+        cfg, pm = self.cfg, self.pm
+        t0 = float(self.d.time)
+        while True:
+            v = self.d.qvel[pm.object_dof : pm.object_dof + 6]
+            if checks.at_rest(float(np.linalg.norm(v[:3])), float(np.linalg.norm(v[3:])), cfg):
+                return
+            if reason := checks.timed_out(float(self.d.time) - t0, cfg.rest_timeout_s):
+                raise _Failed(reason)
+            self.advance(cfg.time_step_traj)
+
+
+def execute(
+    pm: PhysicsModel,
+    segments: Sequence[SegmentLike],
+    task: str,
+    T_world_start: npt.ArrayLike,
+    T_world_goal: npt.ArrayLike | None,
+    T_object_hand: npt.ArrayLike,
+    preshape: npt.ArrayLike,
+    cfg: ExecConfig | None = None,
+    *,
+    T_world_fixture: npt.ArrayLike | None = None,
+    T_world_receiver: npt.ArrayLike | None = None,
+    dwell_s: Mapping[str, float] | None = None,
+) -> Execution:
+    """Execute a planned task in physics and judge it by the object's physical end state.
+
+    Args:
+        pm: The physics model of the task's world (:func:`~graspbench.sim.model.build_physics_model`).
+        segments: The planned segments in order (``Outcome.segments``); the first starts at home.
+        task: ``pick_place`` or ``pour``.
+        T_world_start: Object pose at the start [m].
+        T_world_goal: Object pose at the goal (pick-and-place) or pouring pose; may be ``None``
+            for pouring.
+        T_object_hand: The planned grasp (pose of ``grasp_site`` in the object frame). The held
+            pose that slip is measured against is the one found after closing; the planned one
+            gives ``grasp_shift_m``.
+        preshape: Finger preshape (6,) [rad].
+        cfg: Thresholds and timing (default: the settings the model was built with). Solver and
+            contact settings are those compiled into ``pm``.
+        T_world_fixture: Fixture pose, if the world has one.
+        T_world_receiver: Receiver pose (pouring).
+        dwell_s: Extra time [s] the arm holds still at the end of the named segments (e.g.
+            ``{"lift": 2.0}`` holds the lifted object for 2 s); pouring always dwells
+            ``cfg.pour_dwell_s`` at the pouring pose.
+
+    Returns:
+        The :class:`Execution` verdict. Execution stops at the first failure (a slip lets the
+        held phases run on, so that a drop that follows is reported as ``exec_drop``).
+
+    Raises:
+        ConfigError: for an unknown task, no segments, or a pick-and-place without a goal.
+    """
+    wall0 = time.perf_counter()
+    cfg = cfg or pm.cfg
+    if task not in ("pick_place", "pour"):
+        raise ConfigError(f"task must be pick_place or pour, got {task!r}")
+    if not segments:
+        raise ConfigError("nothing to execute: the plan has no segments")
+    if task == "pick_place" and T_world_goal is None:
+        raise ConfigError("a pick-and-place execution needs the goal pose")
+    pre = np.asarray(preshape, dtype=float).reshape(6)
+    T_s = spatial.validate_T(T_world_start, "T_world_start")
+    T_ho_planned = spatial.inv_T(spatial.validate_T(T_object_hand, "T_object_hand"))
+    run = _Run(pm, cfg, task)
+    reset(pm, np.asarray(segments[0].path[0], dtype=float), pre, T_s, T_world_fixture, T_world_receiver)
+    run.set_arm(np.asarray(segments[0].path[0], dtype=float), np.zeros(N_ARM))
+    run.set_hand(pre)
+    reason = ""
+    held = False
+    names = [s.name for s in segments]
+    dwell_after = "tilt" if "tilt" in names else "transport"
+    try:
+        run.begin("approach")
+        run.wait(_SETTLE_S)
+        run.T_start = object_pose(pm)
+        for seg in segments:
+            if seg.held and not held:
+                run.begin("close")
+                run.close(pre)
+                run.T_hand_object = _hand_object_kin(pm)
+                run.grasp_shift = float(np.linalg.norm(run.T_hand_object[:3, 3] - T_ho_planned[:3, 3]))
+                held = True
+            elif held and not seg.held:
+                if run.slip_reason:
+                    raise _Failed(run.slip_reason)
+                run.begin("open")
+                run.open(pre)
+                run.T_hand_object = None
+                held = False
+            phase = PHASE_OF_SEGMENT.get(seg.name, seg.name)
+            if run.slip_reason and phase not in _SLIP_PHASES:
+                raise _Failed(run.slip_reason)  # the held phases are over: the grasp slipped
+            if phase != run.phase:
+                run.begin(phase)
+            if phase == "pour":
+                run.pouring = True
+            run.follow(np.asarray(seg.path, dtype=float))
+            if dwell_s and dwell_s.get(seg.name, 0.0) > 0:
+                run.wait(float(dwell_s[seg.name]))
+            if task == "pour" and seg.name == dwell_after:
+                if run.phase != "pour":
+                    run.begin("pour")
+                run.pouring = True
+                run.wait(cfg.pour_dwell_s)
+        if run.slip_reason:
+            raise _Failed(run.slip_reason)
+        run.begin("settle")
+        if task == "pick_place":
+            run.wait_rest()
+        else:
+            run.wait(cfg.particle_settle_s)
+    except _Failed as f:
+        reason = f.reason
+    failed_phase = run.phase if reason else ""
+    run.end()
+    return _verdict(
+        run, task, T_world_goal, T_world_receiver, reason, failed_phase, time.perf_counter() - wall0
+    )
+
+
+def _verdict(
+    run: _Run,
+    task: str,
+    T_world_goal: npt.ArrayLike | None,
+    T_world_receiver: npt.ArrayLike | None,
+    reason: str,
+    failed_phase: str,
+    wall_s: float,
+) -> Execution:
+    pm, cfg = run.pm, run.cfg
+    nan = float("nan")
+    place_err = tilt = nan
+    poured = spilled = sp_t = sp_p = nan
+    T_obj = object_pose(pm)
+    if task == "pick_place" and T_world_goal is not None and not reason:
+        T_g = np.asarray(T_world_goal, dtype=float)
+        place_err = float(np.linalg.norm(T_obj[:3, 3] - T_g[:3, 3]))
+        tilt = _axis_angle_deg(T_obj[:3, 2], T_g[:3, 2])
+        reason = (
+            checks.tipped(tilt, cfg)
+            or checks.placed_offset(place_err, cfg)
+            or checks.touching_after_release(run.touching(run.is_hand))
+        )
+        failed_phase = "settle" if reason else ""
+    if pm.n_particles:
+        P = particle_positions(pm)
+        in_rec = np.zeros(pm.n_particles, dtype=bool)
+        if T_world_receiver is not None and pm.receiver_cavity is not None:
+            T_r = np.asarray(T_world_receiver, dtype=float)
+            local = (P - T_r[:3, 3]) @ T_r[:3, :3]
+            in_rec = pm.receiver_cavity.contains(local, margin=cfg.particle_radius, above=cfg.particle_radius)
+        assert pm.cavity is not None
+        local = (P - T_obj[:3, 3]) @ T_obj[:3, :3]
+        in_cont = pm.cavity.contains(local, margin=cfg.particle_radius + cfg.particle_margin) & ~in_rec
+        out = ~in_rec & ~in_cont
+        n = float(pm.n_particles)
+        poured = float(np.count_nonzero(in_rec)) / n
+        spilled = float(np.count_nonzero(out)) / n
+        sp_t = float(np.count_nonzero(out & (run.exit_phase == 0))) / n
+        sp_p = spilled - sp_t
+        if task == "pour" and not reason:
+            reason = checks.spilled(poured, cfg)
+            failed_phase = "settle" if reason else ""
+    moving = [p for p in run.phases if p.name not in ("close", "open", "settle")]
+    return Execution(
+        success=not reason,
+        failure_reason=reason,
+        failed_phase=failed_phase,
+        slip_m=run.slip_m,
+        slip_deg=run.slip_deg,
+        place_error_m=place_err,
+        tilt_deg=tilt,
+        poured_fraction=poured,
+        spilled_fraction=spilled,
+        spilled_transport_fraction=sp_t,
+        spilled_tilting_fraction=sp_p,
+        grasp_shift_m=run.grasp_shift,
+        max_lift_m=run.max_lift,
+        max_contact_force_n=run.max_force,
+        tracking_error_rad=max((p.tracking_error_rad for p in moving), default=0.0),
+        exec_sim_s=float(run.d.time),
+        exec_wall_s=wall_s,
+        phases=tuple(run.phases),
+    )

@@ -1,0 +1,155 @@
+"""Time parameterization of planned joint paths under joint velocity and acceleration limits.
+
+A planned segment is a dense joint path (its samples are what the planner validated): straight
+joint-space pieces between corners (OMPL's simplified paths, the straight approach/lift/place
+segments) or smoothly bending runs. Each piece between corners is retimed time-optimally with
+toppra (reachability analysis, constant acceleration between grid points) over its joint-space
+arc length, starting and ending at rest. The limits are scaled by ``safety`` (< 1) because toppra
+satisfies them on its grid only.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from graspbench.errors import ConfigError
+
+
+@dataclass(frozen=True, eq=False)
+class TimedPath:
+    """A joint trajectory sampled at a fixed period.
+
+    Attributes:
+        t: ``(m,)`` sample times from 0 [s].
+        q: ``(m, dof)`` joint positions [rad].
+        qd: ``(m, dof)`` joint velocities [rad/s].
+    """
+
+    t: np.ndarray = field(repr=False)
+    q: np.ndarray = field(repr=False)
+    qd: np.ndarray = field(repr=False)
+
+    @property
+    def duration(self) -> float:
+        """Duration [s]."""
+        return float(self.t[-1]) if self.t.size else 0.0
+
+
+def _dedup(P: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    keep = np.ones(P.shape[0], dtype=bool)
+    keep[1:] = np.linalg.norm(np.diff(P, axis=0), axis=1) > tol
+    return P[keep]
+
+
+def split_at_corners(path: npt.ArrayLike, corner_deg: float = 3.0) -> list[np.ndarray]:
+    """Pieces of a joint path between its corners (direction changes above ``corner_deg`` [deg]).
+
+    Consecutive duplicates are dropped first. Each piece shares its end points with its
+    neighbours; a path without corners is one piece.
+    """
+    P = _dedup(np.asarray(path, dtype=float))
+    if P.shape[0] < 3:
+        return [P]
+    u = np.diff(P, axis=0)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    cos = np.clip(np.sum(u[1:] * u[:-1], axis=1), -1.0, 1.0)
+    corners = np.nonzero(cos < np.cos(np.deg2rad(corner_deg)))[0] + 1
+    bounds = [0, *corners.tolist(), P.shape[0] - 1]
+    return [P[i0 : i1 + 1] for i0, i1 in itertools.pairwise(bounds)]
+
+
+def _retime_piece(P: np.ndarray, vlim: np.ndarray, alim: np.ndarray, dt: float) -> TimedPath:
+    """toppra on one smooth piece (a straight line when it has two points), at rest at both ends."""
+    import toppra
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    if P.shape[0] == 1:
+        return TimedPath(np.zeros(1), P.copy(), np.zeros_like(P))
+    d = P[-1] - P[0]
+    off = (P - P[0]) - np.outer((P - P[0]) @ d / max(float(d @ d), 1e-300), d)
+    if np.max(np.abs(off)) < 1e-9:  # a straight line: its end points say it all
+        P = P[[0, -1]]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+    # A natural cubic spline through two points is their straight line.
+    spline = toppra.SplineInterpolator(s, P, bc_type="natural")
+    grid = np.linspace(0.0, s[-1], int(np.clip(8 * P.shape[0], 30, 4000)))
+    inst = algo.TOPPRA(
+        [constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
+        spline,
+        gridpoints=grid,
+        parametrizer="ParametrizeConstAccel",
+    )
+    traj = inst.compute_trajectory(0.0, 0.0)
+    if traj is None:  # does not happen for box limits on a regular path
+        raise ConfigError("toppra found no time parameterization of the path")
+    T = float(traj.duration)
+    t = np.arange(0.0, T, dt)
+    t = np.append(t[: -1 if t.size > 1 and T - t[-1] < 0.25 * dt else None], T)
+    q = np.asarray(traj(t), dtype=float).reshape(t.size, -1)
+    qd = np.asarray(traj(t, 1), dtype=float).reshape(t.size, -1)
+    q[0], q[-1] = P[0], P[-1]
+    qd[0], qd[-1] = 0.0, 0.0
+    return TimedPath(t, q, qd)
+
+
+def time_parameterize(
+    path: npt.ArrayLike,
+    velocity_limits: npt.ArrayLike,
+    acceleration_limits: npt.ArrayLike,
+    dt: float,
+    safety: float = 0.97,
+    corner_deg: float = 3.0,
+) -> TimedPath:
+    """Time-optimal trajectory along a joint path, at rest at both ends and at its corners.
+
+    The path is split at its corners (:func:`split_at_corners`): a straight piece is followed
+    exactly, a smoothly bending one (e.g. joint paths of a Cartesian line) along a cubic spline
+    through its samples; the arm stops at each corner, so the executed path never leaves the
+    polyline the planner validated there.
+
+    Args:
+        path: ``(n, dof)`` joint path [rad]; consecutive duplicates are dropped.
+        velocity_limits: ``(dof,)`` joint speed limits [rad/s].
+        acceleration_limits: ``(dof,)`` joint acceleration limits [rad/s²].
+        dt: Sampling period of the result [s]; each piece ends on its own sample, so its last
+            interval is between 0.25 and 1.25 dt.
+        safety: Factor (0, 1] applied to both limits (toppra meets them on its grid only).
+        corner_deg: Direction change above which the path stops and turns [deg].
+
+    Returns:
+        The trajectory; its first and last samples are the path's end points exactly, with zero
+        velocity.
+
+    Raises:
+        ConfigError: for non-positive limits or period, or a path that is not ``(n, dof)``.
+    """
+    P = np.asarray(path, dtype=float)
+    v = np.asarray(velocity_limits, dtype=float)
+    a = np.asarray(acceleration_limits, dtype=float)
+    if P.ndim != 2 or P.shape[0] == 0 or not np.all(np.isfinite(P)):
+        raise ConfigError(f"a path must be a finite (n, dof) array, got shape {P.shape}")
+    dof = P.shape[1]
+    if v.shape != (dof,) or a.shape != (dof,) or np.any(v <= 0) or np.any(a <= 0):
+        raise ConfigError(f"velocity and acceleration limits must be {dof} positive values")
+    if not (dt > 0 and 0 < safety <= 1):
+        raise ConfigError(f"time step must be positive and safety in (0, 1], got {dt}, {safety}")
+    logging.getLogger("toppra").setLevel(logging.WARNING)
+    vlim = np.column_stack([-v, v]) * safety
+    alim = np.column_stack([-a, a]) * safety
+    ts, qs, qds = [np.zeros(1)], [P[:1].copy()], [np.zeros((1, dof))]
+    t0 = 0.0
+    for piece in split_at_corners(P, corner_deg):
+        if piece.shape[0] < 2:
+            continue
+        tp = _retime_piece(piece, vlim, alim, dt)
+        ts.append(t0 + tp.t[1:])
+        qs.append(tp.q[1:])
+        qds.append(tp.qd[1:])
+        t0 += tp.duration
+    return TimedPath(np.concatenate(ts), np.concatenate(qs), np.concatenate(qds))

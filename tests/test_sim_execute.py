@@ -1,0 +1,197 @@
+"""Tests of executing grasps in physics: held, slipped, dropped, knocked, collided; deterministic.
+
+The segments are straight Cartesian lines solved with the arm's IK (:mod:`graspbench.sim.scenario`),
+not planner output, so these tests do not depend on the planner.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import cache
+
+import numpy as np
+import pytest
+
+from graspbench import metric, spatial
+from graspbench.grasps import Grasp, GraspConfig, generate_grasps
+from graspbench.robot.arm import Arm, load_arm
+from graspbench.robot.hand import hand_geometry
+from graspbench.sim.config import ExecConfig
+from graspbench.sim.execute import PHASES, Execution, execute
+from graspbench.sim.model import PhysicsModel, build_physics_model
+from graspbench.sim.scenario import Scenario, pick_and_lift, pour_over
+from graspbench.world.collision import CollisionChecker
+from graspbench.world.scene import World, WorldSpec
+
+Q_REF = np.array([0.0, 0.3, 0.0, 1.6, 0.0, 1.2, 0.0])
+Z_TABLE = 0.722  # table top + the scene's clearance [m]
+CAN_POSE = spatial.make_T(np.eye(3), [0.60, -0.25, Z_TABLE])
+
+
+@cache
+def _arm() -> Arm:
+    return load_arm()
+
+
+@cache
+def _grasps(obj: str) -> tuple[Grasp, ...]:
+    world = World(WorldSpec(obj))
+    return tuple(generate_grasps(world.object_model, GraspConfig(), hand_check=world))
+
+
+@cache
+def _physics(obj: str) -> PhysicsModel:
+    return build_physics_model(WorldSpec(obj), ExecConfig())
+
+
+def _side_grasp(obj: str, height_fraction: float) -> Grasp:
+    """The side grasp approaching along world +x (object at identity yaw) nearest the given height."""
+    h = max(g.T_object_hand[2, 3] for g in _grasps(obj))
+    side = [g for g in _grasps(obj) if g.family == "side" and g.T_object_hand[0, 2] > 0.99]
+    return min(side, key=lambda g: (abs(g.T_object_hand[2, 3] - height_fraction * h), g.id))
+
+
+def _run(pm: PhysicsModel, sc: Scenario, T_start: np.ndarray | None = None, **kw: object) -> Execution:
+    T = sc.T_world_start if T_start is None else T_start
+    return execute(pm, sc.segments, sc.task, T, T, sc.T_object_hand, sc.preshape, dwell_s={"lift": 2.0}, **kw)  # type: ignore[arg-type]
+
+
+@cache
+def _can_scenario() -> Scenario:
+    g = _side_grasp("master_chef_can", 0.5)
+    return pick_and_lift(_arm(), CAN_POSE, g.T_object_hand, g.preshape, Q_REF, lift_m=0.10)
+
+
+def test_side_grasp_lifts_the_can_10cm_and_holds_it_2s() -> None:
+    ex = _run(_physics("master_chef_can"), _can_scenario())
+    assert ex.success, ex.failure_reason
+    assert ex.slip_m <= 0.005 and ex.slip_deg < 2.0
+    assert ex.max_lift_m >= 0.095
+    assert ex.place_error_m <= 0.01 and ex.tilt_deg < 2.0
+    assert ex.max_contact_force_n == 0.0
+    assert ex.tracking_error_rad < 0.01
+    assert [p.name for p in ex.phases] == ["approach", "close", "lift", "place", "open", "retreat", "settle"]
+    assert set(p.name for p in ex.phases) - {"settle"} <= set(PHASES)
+    row = ex.record()
+    assert row["exec_success"] is True and row["exec_failure_reason"] == "" and row["slip_m"] == ex.slip_m
+
+
+def _pads_reach_m(g: Grasp) -> float:
+    """How far beyond the grasp point the fingertips reach along the approach axis [m]."""
+    hg = hand_geometry()
+    return hg.knuckle_z + hg.proximal_length * float(np.cos(g.preshape[0])) + 0.0585 - hg.grasp_z
+
+
+@pytest.mark.parametrize("case", ["pads_3cm_off_the_surface", "edge_only"])
+def test_the_same_grasp_off_the_object_slips_or_drops(case: str) -> None:
+    """The can stands further along the approach than the grasp expects.
+
+    Measured: the pads reach ~4.6 cm past the grasp point and the can's axis lies 4.4 cm past it,
+    so with μ = 1 and 2.1 N·m the hand still holds the can displaced by 3 cm (a pinch on its near
+    half) and loses it from ~4.5 cm on. Here: the fingertips end 3 cm short of the can's surface
+    (nothing to close on), and the fingertips catch only the can's near edge (5 cm).
+    """
+    g = _side_grasp("master_chef_can", 0.5)
+    sc = _can_scenario()
+    axis_beyond_grasp = float(np.hypot(*g.T_object_hand[:2, 3]))  # grasp point to the can's axis [m]
+    surface = axis_beyond_grasp - 0.051  # the near surface, beyond the grasp point [m]
+    shift = _pads_reach_m(g) + 0.03 - surface if case == "pads_3cm_off_the_surface" else 0.05
+    approach = CAN_POSE[:3, :3] @ g.T_object_hand[:3, 2]
+    T = CAN_POSE.copy()
+    T[:3, 3] += shift * approach
+    ex = _run(_physics("master_chef_can"), sc, T)
+    assert ex.failure_reason in ("exec_slip", "exec_drop"), ex.failure_reason
+    assert ex.failed_phase in ("lift", "transport", "place")
+    assert ex.max_lift_m < 0.05
+
+
+def test_knocking_the_object_on_the_way_in_is_detected() -> None:
+    g = _side_grasp("master_chef_can", 0.5)
+    T = CAN_POSE.copy()
+    T[:3, 3] += 0.03 * (CAN_POSE[:3, :3] @ g.T_object_hand[:3, 0])  # 3 cm along the closing axis
+    ex = _run(_physics("master_chef_can"), _can_scenario(), T)
+    assert ex.failure_reason == "exec_knocked" and ex.failed_phase == "approach"
+
+
+def test_a_finger_pressing_on_the_table_is_a_collision() -> None:
+    g = _side_grasp("master_chef_can", 0.0)  # the lowest side grasp: a finger runs along the table
+    sc = pick_and_lift(
+        _arm(), CAN_POSE, spatial.translation([0, 0, -0.012]) @ g.T_object_hand, g.preshape, Q_REF
+    )
+    ex = _run(_physics("master_chef_can"), sc)
+    assert ex.failure_reason == "exec_collision"
+    assert ex.max_contact_force_n > ExecConfig().contact_force_n
+
+
+def test_soft_scrub_is_held_by_its_best_grasp() -> None:
+    """Its best grasp by m_g (centre of mass on the approach line): a top grasp of the shoulder.
+
+    1.13 kg: the thumb presses with 2.1 N·m over ~0.12 m (~17 N), the fingers with as much
+    together, so with μ = 1 friction can carry ~35 N, three times the weight.
+    """
+    gs = _grasps("soft_scrub")
+    T_oh = np.stack([g.T_object_hand for g in gs])
+    best = gs[
+        int(np.argsort(metric.m_g(T_oh, World(WorldSpec("soft_scrub")).object_model.com), kind="stable")[0])
+    ]
+    T_o = spatial.make_T(np.eye(3), [0.50, -0.45, Z_TABLE])
+    sc = pick_and_lift(_arm(), T_o, best.T_object_hand, best.preshape, Q_REF)
+    ex = _run(_physics("soft_scrub"), sc)
+    assert ex.success, ex.failure_reason
+    assert ex.slip_m <= 0.005 and ex.max_lift_m >= 0.095
+
+
+def test_executions_are_identical_on_a_rerun_and_on_a_fresh_model() -> None:
+    sc = _can_scenario()
+    a = _run(_physics("master_chef_can"), sc)
+    b = _run(_physics("master_chef_can"), sc)
+    c = _run(build_physics_model(WorldSpec("master_chef_can"), ExecConfig()), sc)
+
+    def key(e: Execution) -> str:
+        d = dataclasses.asdict(e)
+        d.pop("exec_wall_s")
+        return repr(d)  # NaN fields compare equal as text
+
+    assert key(a) == key(b) == key(c)
+
+
+@cache
+def _pour_scenario(over_receiver: bool) -> tuple[Scenario, PhysicsModel]:
+    """white_cup grasped from the side, carried upright, turned 120° about its rim next to red_cup."""
+    world = World(WorldSpec("white_cup", receiver="red_cup"))
+    checker = CollisionChecker(world)
+    g = next(
+        g
+        for g in generate_grasps(world.object_model, GraspConfig(top_grasps=False), hand_check=world)
+        if g.family == "side" and g.T_object_hand[0, 2] > 0.99
+    )
+    obj = world.object_model
+    T_o = spatial.make_T(np.eye(3), [0.60, -0.20, Z_TABLE])
+    T_r = spatial.make_T(np.eye(3), [0.60, -0.40 if over_receiver else 0.05, Z_TABLE])
+    world.set_object_pose(T_o)
+    world.set_receiver_pose(T_r)
+    world.set_hand(g.preshape)
+    p_lip = np.array([0.60, -0.38, Z_TABLE + 0.08 + 0.03 + obj.height])
+    sc = pour_over(
+        _arm(), T_o, g.T_object_hand, g.preshape, Q_REF, p_lip, [0.0, -obj.radius, obj.height],
+        [1.0, 0.0, 0.0], np.deg2rad(-120.0), T_r, free_mask=checker.free_mask,
+    )  # fmt: skip
+    return sc, build_physics_model(WorldSpec("white_cup", receiver="red_cup"), ExecConfig())
+
+
+@pytest.mark.parametrize("over_receiver", [True, False])
+def test_a_pour_execution_accounts_for_every_particle(over_receiver: bool) -> None:
+    sc, pm = _pour_scenario(over_receiver)
+    ex = execute(
+        pm, sc.segments, "pour", sc.T_world_start, sc.T_world_goal, sc.T_object_hand, sc.preshape,
+        T_world_receiver=sc.T_world_receiver,
+    )  # fmt: skip
+    assert ex.slip_m <= 0.01
+    assert ex.spilled_fraction == pytest.approx(ex.spilled_transport_fraction + ex.spilled_tilting_fraction)
+    assert ex.spilled_transport_fraction == 0.0  # carried upright: nothing spills on the way
+    assert ex.poured_fraction + ex.spilled_fraction <= 1.0 + 1e-12
+    assert [p.name for p in ex.phases][-2:] == ["pour", "settle"]
+    if over_receiver:
+        assert ex.success and ex.poured_fraction >= 0.9
+    else:
+        assert ex.failure_reason == "exec_spill" and ex.poured_fraction == 0.0 and ex.spilled_fraction == 1.0

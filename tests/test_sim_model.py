@@ -1,0 +1,102 @@
+"""Tests of the physics scene: every scene kind compiles and steps cleanly; the object, hand and
+content are modelled as stated; the kinematic scene stays untouched."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from graspbench import spatial
+from graspbench.sim.config import ExecConfig
+from graspbench.sim.model import FINGERS, build_physics_model, object_pose, particle_positions, reset
+from graspbench.world.catalog import list_objects, load_object
+from graspbench.world.scene import World, WorldSpec
+
+Q_ARM = np.array([0.0, 0.3, 0.0, 1.6, 0.0, 1.2, 0.0])
+Z_TABLE = 0.72
+T_OBJ = spatial.make_T(np.eye(3), [0.60, -0.30, Z_TABLE + 0.002])
+T_FIX = spatial.make_T(np.eye(3), [0.45, 0.05, Z_TABLE])
+T_REC = spatial.make_T(np.eye(3), [0.45, -0.55, Z_TABLE])
+
+
+def _role(role: str) -> list[str]:
+    return [n for n in list_objects() if role in load_object(n).roles]
+
+
+SCENES = (
+    [WorldSpec(n) for n in _role("pick_place")]
+    + [WorldSpec("master_chef_can", fixture="box"), WorldSpec("cheezit", fixture="open_box")]
+    + [WorldSpec(p, receiver=r) for p in _role("poured") for r in _role("receiver")]
+)
+
+
+@pytest.mark.parametrize("world", SCENES, ids=lambda w: f"{w.object}-{w.fixture}-{w.receiver}")
+def test_every_scene_kind_compiles_and_steps_without_warnings(world: WorldSpec) -> None:
+    pm = build_physics_model(world)
+    m, d = pm.model, pm.data
+    reset(pm, Q_ARM, np.zeros(6), T_OBJ, T_FIX if world.fixture != "none" else None,
+          T_REC if world.receiver else None)  # fmt: skip
+    rng = np.random.default_rng(0)
+    ctrl0 = d.ctrl.copy()
+    for _ in range(100):
+        d.ctrl[:] = ctrl0 + rng.uniform(-0.02, 0.02, m.nu)
+        mujoco.mj_step(m, d, nstep=2)
+    assert all(d.warning[i].number == 0 for i in range(len(d.warning))), [
+        mujoco.mjtWarning(i).name for i in range(len(d.warning)) if d.warning[i].number
+    ]
+    assert np.all(np.isfinite(d.qpos))
+    # The object rests on the table, upright, where it was put.
+    T = object_pose(pm)
+    assert np.linalg.norm(T[:3, 3] - T_OBJ[:3, 3]) < 0.005
+    assert T[2, 2] > np.cos(np.deg2rad(2.0))
+    if pm.n_particles:
+        P = particle_positions(pm)
+        local = (P - T[:3, 3]) @ T[:3, :3]
+        assert pm.cavity is not None
+        assert np.all(pm.cavity.contains(local, margin=pm.cfg.particle_radius + pm.cfg.particle_margin))
+
+
+def test_object_hand_and_options_are_modelled_as_stated() -> None:
+    cfg = ExecConfig()
+    pm = build_physics_model(WorldSpec("master_chef_can"), cfg)
+    m = pm.model
+    obj = load_object("master_chef_can")
+    b = pm.object_body
+    assert m.body_mocapid[b] == -1 and m.jnt_type[m.body_jntadr[b]] == mujoco.mjtJoint.mjJNT_FREE
+    assert m.body_mass[b] == pytest.approx(obj.mass)
+    assert np.allclose(m.body_ipos[b], obj.com, atol=1e-9)
+    assert np.allclose(np.sort(m.body_inertia[b]), np.sort(np.linalg.eigvalsh(obj.inertia)), rtol=1e-6)
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "held") == -1
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and m.opt.impratio == cfg.impratio
+    assert m.opt.timestep == cfg.timestep
+    for f, pad in zip(FINGERS, pm.pad_geoms, strict=True):
+        assert m.geom_type[pad] == mujoco.mjtGeom.mjGEOM_BOX and m.geom_condim[pad] == cfg.pad_condim
+        assert m.geom_bodyid[pad] == m.body(f"{f}_distal").id
+        assert np.allclose(m.geom_friction[pad], cfg.pad_friction)
+    limits = np.abs(m.actuator_forcerange[7:13, 1])
+    assert np.allclose(limits, [cfg.finger_torque_proximal, cfg.finger_torque_distal] * 3)
+    robot = [i for i in range(m.nbody) if m.body_rootid[i] == m.body("base").id]
+    assert np.all(m.body_gravcomp[robot] == 1.0)
+    assert m.body_gravcomp[b] == 0.0
+
+
+def test_the_kinematic_scene_is_untouched() -> None:
+    before = World(WorldSpec("white_cup", receiver="red_cup")).model
+    build_physics_model(WorldSpec("white_cup", receiver="red_cup"))
+    after = World(WorldSpec("white_cup", receiver="red_cup")).model
+    assert np.array_equal(before.geom_contype, after.geom_contype)
+    assert np.array_equal(before.geom_conaffinity, after.geom_conaffinity)
+    assert np.array_equal(before.geom_size, after.geom_size)
+    assert before.nbody == after.nbody and after.body("object").mocapid >= 0
+
+
+def test_a_closed_poured_object_is_a_hollow_shell_open_at_the_top() -> None:
+    pm = build_physics_model(WorldSpec("pringles", receiver="red_cup"))
+    obj = load_object("pringles")
+    assert pm.cavity is not None and pm.n_particles == 20
+    assert pm.cavity.z_top == pytest.approx(obj.height)
+    r_in = float(pm.cavity.ax[len(pm.cavity.ax) // 2])
+    assert obj.radius - 0.005 < r_in < obj.radius
+    inside = pm.cavity.contains(np.array([[0.0, 0.0, 0.1], [obj.radius + 0.01, 0.0, 0.1], [0.0, 0.0, 0.3]]))
+    assert inside.tolist() == [True, False, False]

@@ -1,0 +1,84 @@
+"""Tests of the time parameterization: joint limits respected, end points kept, corners stopped at."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from graspbench.errors import ConfigError
+from graspbench.sim.config import LWA4_ACCELERATION_LIMITS, LWA4_VELOCITY_LIMITS
+from graspbench.sim.timing import split_at_corners, time_parameterize
+
+V = np.array(LWA4_VELOCITY_LIMITS)
+A = np.array(LWA4_ACCELERATION_LIMITS)
+
+
+def _polyline(rng: np.random.Generator, n_corners: int, per_edge: int) -> np.ndarray:
+    way = rng.uniform(-1.0, 1.0, (n_corners + 2, 7))
+    edges = [np.linspace(a, b, per_edge, endpoint=False) for a, b in itertools.pairwise(way)]
+    return np.concatenate([*edges, way[-1:]])
+
+
+def _distance_to_polyline(q: np.ndarray, P: np.ndarray) -> float:
+    ab = P[1:] - P[:-1]
+    t = np.clip(
+        np.einsum("ij,ij->i", q - P[:-1], ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0, 1
+    )
+    return float(np.min(np.linalg.norm(q - (P[:-1] + t[:, None] * ab), axis=1)))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_limits_respected_and_end_points_kept(seed: int) -> None:
+    P = _polyline(np.random.default_rng(seed), n_corners=3, per_edge=40)
+    tp = time_parameterize(P, V, A, dt=0.02)
+    assert np.array_equal(tp.q[0], P[0]) and np.array_equal(tp.q[-1], P[-1])
+    assert np.all(tp.qd[0] == 0) and np.all(tp.qd[-1] == 0)
+    assert np.all(np.diff(tp.t) > 0) and np.max(np.diff(tp.t)) <= 1.25 * 0.02 + 1e-12
+    assert np.all(np.abs(tp.qd) <= V * (1 + 1e-6))
+    acc = np.diff(tp.qd, axis=0) / np.diff(tp.t)[:, None]
+    assert np.all(np.abs(acc) <= A * (1 + 1e-6))
+    # Finite differences of the positions stay within the speed limits too.
+    vel = np.diff(tp.q, axis=0) / np.diff(tp.t)[:, None]
+    assert np.all(np.abs(vel) <= V * (1 + 1e-6))
+
+
+def test_polyline_is_followed_exactly_and_the_arm_stops_at_its_corners() -> None:
+    P = _polyline(np.random.default_rng(3), n_corners=2, per_edge=25)
+    pieces = split_at_corners(P)
+    assert len(pieces) == 3
+    tp = time_parameterize(P, V, A, dt=0.02)
+    assert max(_distance_to_polyline(q, P) for q in tp.q) < 1e-9
+    for corner in (pieces[0][-1], pieces[1][-1]):
+        k = int(np.argmin(np.linalg.norm(tp.q - corner, axis=1)))
+        assert np.linalg.norm(tp.q[k] - corner) < 1e-9
+        assert np.all(np.abs(tp.qd[k]) < 1e-9)
+
+
+def test_a_smooth_curve_is_one_piece_within_limits() -> None:
+    s = np.linspace(0.0, 1.0, 300)
+    P = np.stack([0.5 * np.sin(2 * s + k) for k in range(7)], axis=1)
+    assert len(split_at_corners(P)) == 1
+    tp = time_parameterize(P, V, A, dt=0.01)
+    assert np.all(np.abs(tp.qd) <= V * (1 + 1e-6))
+    assert max(_distance_to_polyline(q, P) for q in tp.q) < 1e-4
+
+
+def test_a_single_configuration_and_duplicates() -> None:
+    q = np.full(7, 0.3)
+    tp = time_parameterize(np.stack([q, q, q]), V, A, dt=0.02)
+    assert tp.duration == 0.0 and tp.q.shape == (1, 7)
+    tp2 = time_parameterize(np.stack([q, q, q + 0.1, q + 0.1]), V, A, dt=0.02)
+    assert np.allclose(tp2.q[-1], q + 0.1) and tp2.duration > 0
+
+
+def test_bad_input_is_refused() -> None:
+    with pytest.raises(ConfigError):
+        time_parameterize(np.zeros((0, 7)), V, A, dt=0.02)
+    with pytest.raises(ConfigError):
+        time_parameterize(np.zeros((3, 7)), V[:6], A, dt=0.02)
+    with pytest.raises(ConfigError):
+        time_parameterize(np.zeros((3, 7)), V, -A, dt=0.02)
+    with pytest.raises(ConfigError):
+        time_parameterize(np.zeros((3, 7)), V, A, dt=0.0)
