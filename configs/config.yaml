@@ -2,6 +2,7 @@
 # Run `graspbench` for both studies, `graspbench +experiment=paper_pour` for one,
 # `graspbench +experiment=smoke` for a seconds-long check. Any value can be overridden:
 #   graspbench +experiment=paper_pour trials=50 planner=rrt executor.workers=2
+# Every successful plan is executed in MuJoCo physics (execute=physics); execute=none skips it.
 defaults:
   - graspbench_schema
   - robot: lwa4
@@ -10,6 +11,7 @@ defaults:
   - planner: rrtconnect
   - metric: m_ag
   - executor: local
+  - execute: physics        # execute=none judges plans only (the paper's verdict)
   - object: null
   - _self_
 

@@ -7,7 +7,9 @@
 - ``graspbench-report RUN_DIR [--out DIR]``: rebuild tables and report from existing records
   (``records.jsonl`` or ``records.parquet``; RUN_DIR is only read).
 - ``graspbench-render [--out PNG] [--object NAME]``: write a picture of the default scene
-  (``scene.png`` in the working folder by default).
+  (``scene.png`` in the working folder by default); with ``--video [--trial N] [--selection S] ...``
+  an MP4 of one trial executed in physics.
+- ``graspbench-view [--trial N] [--selection S] ...``: replay one executed trial in MuJoCo's viewer.
 """
 
 from __future__ import annotations
@@ -141,6 +143,9 @@ def _valid_keys_at(parent: str) -> list[str] | None:
         if part not in fields:
             return None
         schema = fields[part]
+        args = [a for a in typing.get_args(schema) if a is not type(None)]
+        if typing.get_origin(schema) in (typing.Union, types.UnionType) and len(args) == 1:
+            schema = args[0]  # an optional section (execute: null) has the keys of its schema
     return sorted(_schema_fields(schema)) if dataclasses.is_dataclass(schema) else None
 
 
@@ -186,7 +191,10 @@ def _identity(cfg: Any) -> dict[str, Any]:
     """The settings that identify the study of a run folder (stored in its meta.json)."""
     from graspbench.config import _container
 
-    return {k: v for k, v in _container(cfg).items() if k not in _NOT_IDENTITY}
+    # A study that does not execute (execute=none) stores no execute key: such folders were made
+    # before the executed verdict existed too, and resume with execute=none.
+    c = _container(cfg)
+    return {k: v for k, v in c.items() if k not in _NOT_IDENTITY and not (k == "execute" and v is None)}
 
 
 # -- folders ----------------------------------------------------------------------------------------------
@@ -250,6 +258,17 @@ def _study_rows(frame: Any, keys: Sequence[Any]) -> Any:
     return frame[mask].reset_index(drop=True)
 
 
+def _success_by_selection(frame: Any) -> str:
+    """``planned success by selection: start 80%, ...`` and, when plans were executed, the executed."""
+    planned = frame.groupby("selection")["plan_success"].mean()
+    text = "planned success by selection: " + ", ".join(f"{s} {planned[s]:.0%}" for s in planned.index)
+    if "exec_success" in frame and frame["exec_success"].notna().any():
+        ok = frame["exec_success"].astype("boolean").fillna(False).astype(bool)
+        executed = ok.groupby(frame["selection"]).mean()
+        text += "; executed: " + ", ".join(f"{s} {executed[s]:.0%}" for s in executed.index)
+    return text
+
+
 def run_from_config(cfg: Any) -> int:
     """Run the study a composed config describes: trials, records, then the report.
 
@@ -307,11 +326,10 @@ def run_from_config(cfg: Any) -> int:
     except KeyboardInterrupt:
         print(f"{_PROG}: interrupted; finished trials are kept and a rerun resumes", file=sys.stderr)
         return 130
-    ok = frame.groupby("selection")["success"].mean()
     retried = f" ({summary.n_retried} retried after an error)" if summary.n_retried else ""
     print(
         f"{_PROG}: {summary.n_run} trials run{retried}, {summary.n_skipped} resumed, {summary.n_errors} "
-        f"errors, {wall:.1f} s; success by selection: " + ", ".join(f"{s} {ok[s]:.0%}" for s in ok.index)
+        f"errors, {wall:.1f} s; {_success_by_selection(frame)}"
     )
     print(f"{_PROG}: records in {run_dir}, tables and report in {report_dir} ({len(written)} files)")
     errors = frame[frame["failure_reason"].fillna("").eq("error")]
@@ -372,6 +390,13 @@ def _one_line(exc: BaseException) -> str:
 def _composition_message(exc: BaseException, overrides: Sequence[str]) -> str:
     """One line for a failed composition; an unknown key is named with the valid ones (not Hydra's
     advice to add it with ``+``, which the closed schema refuses)."""
+    if "execute=none" in overrides:  # execute: null has no keys to set
+        nulled = [o.split("=", 1)[0].lstrip("+~") for o in overrides if o.lstrip("+~").startswith("execute.")]
+        if nulled:
+            return (
+                f"{', '.join(nulled)} cannot be set with execute=none (no physics execution, no execution "
+                "settings); drop it or choose execute=physics"
+            )
     match = re.match(r"Could not override '([^']+)'", str(exc))
     cause = exc.__cause__ or exc.__context__
     if match and cause is not None and re.search(r"Key '[^']+' (is )?not in", str(cause)):
@@ -670,43 +695,184 @@ def report_main(argv: list[str] | None = None) -> None:
     print(f"{prog}: {len(records)} records -> {out} ({len(written)} files)")
 
 
+def _check_file_target(path: Path, suffix: str) -> None:
+    """Refuse an output file path that cannot be written, without creating anything.
+
+    Raises:
+        GraspbenchError: ``path`` does not end in ``suffix``, is a folder, or its folder cannot be written.
+    """
+    if path.suffix.lower() != suffix:
+        raise GraspbenchError(f"--out {path} must name a {suffix} file")
+    if path.is_dir():
+        raise GraspbenchError(f"--out {path} is a folder; name a {suffix} file")
+    _check_writable(path.absolute().parent, "folder of --out")
+
+
 def _check_png_target(path: Path) -> None:
     """Refuse an output picture path that cannot be written, without creating anything.
 
     Raises:
         GraspbenchError: ``path`` is not a ``.png`` name, is a folder, or its folder cannot be written.
     """
-    if path.suffix.lower() != ".png":
-        raise GraspbenchError(f"--out {path} must name a .png file")
-    if path.is_dir():
-        raise GraspbenchError(f"--out {path} is a folder; name a .png file")
-    _check_writable(path.absolute().parent, "folder of --out")
+    _check_file_target(path, ".png")
+
+
+_TRIAL_OPTIONS = ("task", "variant", "receiver", "trial", "seed", "selection", "fps", "speed", "size")
+"""Options of ``graspbench-render`` that only a video uses (``dest`` names)."""
+
+
+def _add_trial_options(ap: argparse.ArgumentParser) -> None:
+    """The options naming one executed trial (``graspbench-render --video``, ``graspbench-view``)."""
+    ap.add_argument("--task", choices=("pick_place", "pour"), default=None, help="task (default: pick_place)")
+    ap.add_argument(
+        "--variant", default=None, help="task variant (default: on_table for pick_place, pour for pour)"
+    )
+    ap.add_argument("--receiver", default=None, help="receiver of a pour (default: red_cup)")
+    ap.add_argument("--trial", type=int, default=None, help="trial index (default: 0)")
+    ap.add_argument("--seed", type=int, default=None, help="study seed (default: 0)")
+    ap.add_argument("--selection", default=None, help="selection whose plan is executed (default: avg)")
+    ap.add_argument("--speed", type=float, default=None, help="simulated seconds per second shown (1)")
+
+
+def _trial_key(args: argparse.Namespace) -> Any:
+    """The TrialKey the trial options name (defaults filled in)."""
+    from graspbench.experiment.key import TrialKey
+
+    task = args.task or "pick_place"
+    pour = task == "pour"
+    return TrialKey(
+        task=task,
+        variant=args.variant or ("pour" if pour else "on_table"),
+        object=args.object or ("white_cup" if pour else "master_chef_can"),
+        receiver=(args.receiver or "red_cup") if pour else args.receiver,
+        trial=0 if args.trial is None else args.trial,
+        seed=0 if args.seed is None else args.seed,
+    )
+
+
+def _frame_size(text: str) -> tuple[int, int]:
+    """``WIDTHxHEIGHT`` -> (width, height) [px]."""
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m:
+        raise GraspbenchError(f"--size {text!r} must be WIDTHxHEIGHT in pixels, e.g. 640x480")
+    return int(m.group(1)), int(m.group(2))
+
+
+def _render_video(args: argparse.Namespace, prog: str) -> str:
+    """``graspbench-render --video``: check all input, record the trial, write the MP4 (and poster)."""
+    import math
+
+    from graspbench.experiment.settings import StudySettings
+    from graspbench.viz.replay import record_trial
+    from graspbench.viz.video import TABLE_CAMERA, check_size, render_poster, render_video
+
+    key = _trial_key(args)
+    selection = args.selection or "avg"
+    out: Path = args.out or Path(f"{key.task}_{key.object}_trial{key.trial}_{selection}.mp4")
+    fps = 30.0 if args.fps is None else args.fps
+    speed = 1.0 if args.speed is None else args.speed
+    width, height = _frame_size(args.size or "640x480")
+    check_size(width, height)
+    if not (math.isfinite(fps) and 0 < fps <= 120):
+        raise GraspbenchError(f"--fps must be in (0, 120], got {args.fps}")
+    if not (math.isfinite(speed) and 0 < speed <= 100):
+        raise GraspbenchError(f"--speed must be in (0, 100], got {args.speed}")
+    _check_file_target(out, ".mp4")
+    if args.poster is not None:
+        try:
+            _check_png_target(args.poster)
+        except GraspbenchError as exc:
+            raise GraspbenchError(str(exc).replace("--out", "--poster")) from None
+    rec = record_trial(StudySettings(), key, selection)
+    camera = args.camera or TABLE_CAMERA
+    video = render_video(rec, out, fps=fps, speed=speed, width=width, height=height, camera=camera)
+    wrote = f"wrote {video.path} ({video.frames} frames, {video.seconds:.1f} s)"
+    if args.poster is not None:
+        wrote += f" and {render_poster(rec, args.poster, width, height, camera)}"
+    return f"{wrote}: {rec.summary()}"
 
 
 def render_main(argv: list[str] | None = None) -> None:
-    """``graspbench-render [--out PNG] [--object NAME]``: a PNG of the default scene.
+    """``graspbench-render``: a PNG of the default scene, or with ``--video`` an MP4 of one executed trial.
 
-    Writes ``scene.png`` in the working folder unless ``--out`` names another file (the README's
-    picture is regenerated with ``--out results/scene.png``). ``MUJOCO_GL=egl`` renders headless.
-    Bad input stops with one line on stderr and exit status 2, before anything is written.
+    Without ``--video`` it writes ``scene.png`` in the working folder unless ``--out`` names another
+    file (the README's picture is regenerated with ``--out results/scene.png``). With ``--video`` it
+    runs one trial (``--task``, ``--object``, ``--trial``, ...), executes the plan of ``--selection``
+    in physics and writes an MP4 of it (``<task>_<object>_trial<N>_<selection>.mp4`` unless ``--out``
+    names one), and with ``--poster FILE.png`` a poster frame. ``MUJOCO_GL=egl`` renders headless.
+    Bad input, an unknown selection and a selection without a valid plan stop with one line on
+    stderr and exit status 2, before anything is written.
     """
     os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported
     from graspbench.viz.render import DEFAULT_OBJECT, render_default_scene
 
     prog = "graspbench-render"
-    description = "A PNG of the default scene: the arm at home, an object on the table."
+    description = (
+        "A PNG of the default scene (the arm at home, an object on the table), "
+        "or with --video an MP4 of one trial executed in physics."
+    )
     ap = _OneLineParser(prog=prog, description=description)
-    ap.add_argument("--out", type=Path, default=Path("scene.png"), help="PNG file (default: scene.png)")
-    ap.add_argument("--object", default=DEFAULT_OBJECT, help=f"object on the table ({DEFAULT_OBJECT})")
+    ap.add_argument(
+        "--out", type=Path, default=None, help="PNG file (default: scene.png), or MP4 file with --video"
+    )
+    ap.add_argument("--object", default=None, help=f"object ({DEFAULT_OBJECT}; white_cup for a pour)")
+    ap.add_argument("--video", action="store_true", help="write an MP4 of one trial executed in physics")
+    _add_trial_options(ap)
+    ap.add_argument("--fps", type=float, default=None, help="video frames per second (default: 30)")
+    ap.add_argument("--size", default=None, help="video frame size WIDTHxHEIGHT (default: 640x480)")
+    ap.add_argument("--camera", default=None, help="'table' (default) or a scene camera (overview, front)")
+    ap.add_argument("--poster", type=Path, default=None, help="with --video: also write a poster frame PNG")
     args = ap.parse_args(argv)
     try:
-        _check_png_target(args.out)
-        path = render_default_scene(args.out, args.object)
+        if args.video:
+            done = _render_video(args, prog)
+        else:
+            used = [f"--{d}" for d in (*_TRIAL_OPTIONS, "camera", "poster") if getattr(args, d) is not None]
+            if used:
+                verb = "needs" if len(used) == 1 else "need"
+                raise GraspbenchError(
+                    f"{', '.join(used)} {verb} --video (without it, a scene PNG is written)"
+                )
+            out: Path = args.out or Path("scene.png")
+            _check_png_target(out)
+            done = f"wrote {render_default_scene(out, args.object or DEFAULT_OBJECT)}"
     except GraspbenchError as exc:
         _fail(str(exc), prog=prog)
     except OSError as exc:
         _fail(f"cannot write {args.out}: {exc.strerror or exc}", prog=prog)
-    print(f"{prog}: wrote {path}")
+    print(f"{prog}: {done}")
+
+
+def view_main(argv: list[str] | None = None) -> None:
+    """``graspbench-view``: replay one executed trial in MuJoCo's viewer.
+
+    Takes the trial options of ``graspbench-render --video`` (``--task``, ``--object``, ``--trial``,
+    ``--selection``, ...) and ``--speed``. Without a display, an unknown selection or a selection
+    without a valid plan it stops with one line on stderr and exit status 2.
+    """
+    from graspbench.viz.view import display_problem, view_recording
+
+    prog = "graspbench-view"
+    ap = _OneLineParser(prog=prog, description="Replay one trial executed in physics in MuJoCo's viewer.")
+    ap.add_argument("--object", default=None, help="object (master_chef_can; white_cup for a pour)")
+    _add_trial_options(ap)
+    args = ap.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        if problem := display_problem():
+            video = " ".join(["graspbench-render --video", *argv])
+            raise GraspbenchError(f"{problem}; write a video instead: {video}")
+        from graspbench.experiment.settings import StudySettings
+        from graspbench.viz.replay import record_trial
+
+        speed = 1.0 if args.speed is None else args.speed
+        if not (speed > 0 and speed <= 100):
+            raise GraspbenchError(f"--speed must be in (0, 100], got {args.speed}")
+        rec = record_trial(StudySettings(), _trial_key(args), args.selection or "avg")
+        print(f"{prog}: {rec.summary()}")
+        view_recording(rec, speed)
+    except GraspbenchError as exc:
+        _fail(str(exc), prog=prog)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,10 @@ object file before any trial runs. Library code never sees a DictConfig.
 
 Config keys beside the groups: ``name``, ``trials``, ``seed``, ``selections``, ``studies``,
 ``object_dirs`` (further folders of object YAMLs, relative to the working folder, e.g.
-``object_dirs=[my_objects]``), ``output``.
+``object_dirs=[my_objects]``), ``output``. The ``execute`` group chooses the executed verdict:
+``execute=physics`` (the default: every successful plan is executed in MuJoCo physics, its
+settings and thresholds the fields of :class:`~graspbench.sim.config.ExecConfig`) or
+``execute=none`` (``execute: null``, plans are judged only).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from graspbench.grasps import GraspConfig
 from graspbench.metric import MetricConfig
 from graspbench.planning.config import PlannerConfig
 from graspbench.robot.arm import ARMS
+from graspbench.sim.config import ExecConfig
 from graspbench.tasks.conditions import validate_condition
 from graspbench.tasks.pick_place import PickPlaceConfig
 from graspbench.tasks.pour import PourConfig
@@ -129,6 +133,7 @@ def app_schema() -> type:
         [("grasps", grasps, field(default_factory=grasps))],
         bases=(metric_base,),
     )
+    execute = _schema(ExecConfig, "ExecuteConf", _DEFAULTS.execute)
     robot = dataclasses.make_dataclass(
         "RobotConf",
         [
@@ -145,6 +150,7 @@ def app_schema() -> type:
             ("planner", planner, field(default_factory=planner)),
             ("metric", metric, field(default_factory=metric)),
             ("executor", ExecutorConf, field(default_factory=ExecutorConf)),
+            ("execute", execute | None, field(default_factory=execute)),
             ("object", Any, field(default=None)),
             ("object_dirs", *_list_field(tuple[str, ...], _DEFAULTS.object_dirs)),
             ("name", str, field(default="paper")),
@@ -304,6 +310,7 @@ def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
         selections=tuple(c["selections"] or ()),
         ready_pos=tuple(c["robot"]["ready_pos"]),  # type: ignore[arg-type]
         object_dirs=object_dirs,
+        execute=None if c.get("execute") is None else _build(ExecConfig, c["execute"]),
     )
     ex = c["executor"]
     if ex["kind"] not in EXECUTORS:

@@ -53,8 +53,9 @@ class Column:
 
     Attributes:
         name: Column name (units are part of the name: ``_m``, ``_s``).
-        dtype: ``str``, ``int`` (never missing), ``Int64`` (may be missing), ``float`` or ``bool``.
-        unit: Physical unit, ``count`` or ``""``.
+        dtype: ``str``, ``int`` (never missing), ``Int64`` (may be missing), ``float``, ``bool``
+            (never missing) or ``boolean`` (may be missing).
+        unit: Physical unit, ``count``, ``fraction`` or ``""``.
         meaning: What the column holds, in one sentence.
     """
 
@@ -73,8 +74,10 @@ RECORD_SCHEMA: tuple[Column, ...] = (
     Column("seed", "int", "", "study seed"),
     Column("selection", "str", "", "grasp selection rule (start | goal | avg | worst | random | user rule)"),
     Column("grasp_id", "Int64", "", "index of the selected grasp among the candidates; missing when none"),
-    Column("success", "bool", "", "planned success: the selected grasp gave a valid plan of every segment"),
-    Column("failure_reason", "str", "", "why it failed (see FAILURE_REASONS); empty on success"),
+    Column(
+        "plan_success", "bool", "", "planned success: the selected grasp gave a valid plan of every segment"
+    ),
+    Column("failure_reason", "str", "", "why the plan failed (see FAILURE_REASONS); empty on success"),
     Column("hand_disp_m", "float", "m", "path length of the grasp point along the whole planned task"),
     Column(
         "plan_time_s",
@@ -92,6 +95,66 @@ RECORD_SCHEMA: tuple[Column, ...] = (
     Column("n_checks", "Int64", "count", "collision checks spent planning the selected grasp"),
     Column("segment_times_s", "str", "s", "JSON object: segment name -> planning time"),
     Column("error", "str", "", "'ExceptionType: message' when the trial raised; missing otherwise"),
+    # The executed verdict (``execute=physics``); every column below is missing with ``execute=none``.
+    Column(
+        "exec_success",
+        "boolean",
+        "",
+        "executed success: the plan, run in MuJoCo physics, held the object and placed it (or poured its "
+        "content) within the thresholds of configs/execute/; false when the plan failed",
+    ),
+    Column(
+        "exec_failure_reason",
+        "str",
+        "",
+        "why the executed verdict failed: an exec_* reason, or the plan's failure_reason when there was "
+        "no plan to execute; empty on success",
+    ),
+    Column(
+        "exec_failed_phase", "str", "", "execution phase in which the failure was found; empty on success"
+    ),
+    Column("slip_m", "float", "m", "largest drift of the object's position in the hand while held"),
+    Column("slip_deg", "float", "deg", "largest drift of the object's orientation in the hand while held"),
+    Column(
+        "grasp_shift_m",
+        "float",
+        "m",
+        "distance of the object in the closed hand from its planned place in the hand",
+    ),
+    Column("place_error_m", "float", "m", "distance of the released object from its goal (pick-and-place)"),
+    Column("tilt_deg", "float", "deg", "tilt of the released object's axis from its goal axis"),
+    Column(
+        "poured_fraction", "float", "fraction", "share of the content particles in the receiver at the end"
+    ),
+    Column(
+        "spilled_fraction",
+        "float",
+        "fraction",
+        "share of the particles neither in the receiver nor in the container at the end",
+    ),
+    Column(
+        "spilled_transport_fraction",
+        "float",
+        "fraction",
+        "share of the particles spilled before the pour (lift, transport)",
+    ),
+    Column(
+        "spilled_tilting_fraction", "float", "fraction", "share of the particles spilled from the pour on"
+    ),
+    Column(
+        "exec_tracking_error_rad",
+        "float",
+        "rad",
+        "largest joint tracking error of the arm over the motion phases",
+    ),
+    Column(
+        "exec_contact_force_n",
+        "float",
+        "N",
+        "largest contact force of arm or hand on table, torso, fixture or receiver",
+    ),
+    Column("exec_sim_s", "float", "s", "simulated time of the execution"),
+    Column("exec_wall_s", "float", "s", "wall time of the execution"),
 )
 """The record row, in table order."""
 
@@ -101,12 +164,22 @@ RECORD_COLUMNS: tuple[str, ...] = tuple(c.name for c in RECORD_SCHEMA)
 COLUMN: MappingProxyType[str, Column] = MappingProxyType({c.name: c for c in RECORD_SCHEMA})
 """Columns by name."""
 
-TIME_COLUMNS: tuple[str, ...] = ("plan_time_s", "rank_time_s", "segment_times_s")
+TIME_COLUMNS: tuple[str, ...] = ("plan_time_s", "rank_time_s", "segment_times_s", "exec_wall_s")
 """Wall-time columns: the only columns that differ between two runs of the same trial."""
+
+EXEC_COLUMNS: tuple[str, ...] = RECORD_COLUMNS[RECORD_COLUMNS.index("exec_success") :]
+"""Columns of the executed verdict: filled with ``execute=physics``, missing with ``execute=none``."""
+
+LEGACY_COLUMNS: MappingProxyType[str, str] = MappingProxyType({"success": "plan_success"})
+"""Old column name -> its name today: records written before the executed verdict existed call
+planned success ``success``; readers rename it (when the new name is absent)."""
+
+DTYPES: tuple[str, ...] = ("str", "int", "Int64", "float", "bool", "boolean")
+"""The dtypes a record column may have (see :class:`Column`)."""
 
 
 def columns_of_dtype(dtype: str) -> tuple[str, ...]:
-    """Names of the record columns of one dtype (``str``, ``int``, ``Int64``, ``float``, ``bool``)."""
+    """Names of the record columns of one dtype (one of :data:`DTYPES`)."""
     return tuple(c.name for c in RECORD_SCHEMA if c.dtype == dtype)
 
 
@@ -136,11 +209,14 @@ class FailureReason:
         name: The value of ``failure_reason`` (for a per-segment reason, the part before ``:``).
         meaning: What happened, in one sentence.
         per_segment: The stored value is ``<name>:<segment>``.
+        executed: A reason of the executed verdict (``exec_failure_reason`` only); the others are
+            reasons of the plan (``failure_reason``, copied to ``exec_failure_reason``).
     """
 
     name: str
     meaning: str
     per_segment: bool = False
+    executed: bool = False
 
 
 FAILURE_REASONS: tuple[FailureReason, ...] = (
@@ -154,6 +230,7 @@ FAILURE_REASONS: tuple[FailureReason, ...] = (
     FailureReason("no_ik_goal", "no collision-free arm configuration at the goal pose"),
     FailureReason("no_ik_preplace", "no collision-free straight lowering onto the goal pose"),
     FailureReason("no_ik_retreat", "no collision-free straight retreat after releasing at the goal"),
+    FailureReason("no_ik_tilt", "no collision-free straight tilt from upright into the pouring pose"),
     FailureReason(
         "plan_timeout", "OMPL found no exact path of the segment within its budget", per_segment=True
     ),
@@ -165,8 +242,34 @@ FAILURE_REASONS: tuple[FailureReason, ...] = (
         "invalid_goal", "OMPL refused the segment: its goal configuration is in collision", per_segment=True
     ),
     FailureReason("error", "the trial raised an exception (see the error column)"),
+    FailureReason(
+        "exec_slip", "the object's pose in the hand drifted beyond the held thresholds", executed=True
+    ),
+    FailureReason("exec_drop", "the object left the hand while held", executed=True),
+    FailureReason(
+        "exec_knocked", "the hand moved the object before closing, or touched it after release", executed=True
+    ),
+    FailureReason(
+        "exec_collision",
+        "arm or hand pushed table, torso, fixture or receiver above the force threshold",
+        executed=True,
+    ),
+    FailureReason(
+        "exec_place_offset", "the released object rests too far from its goal position", executed=True
+    ),
+    FailureReason("exec_tipped", "the released object rests tilted beyond the threshold", executed=True),
+    FailureReason("exec_spill", "too few content particles ended in the receiver", executed=True),
+    FailureReason(
+        "exec_timeout",
+        "a phase did not finish in time (arm not settled, fingers not stalled, object not at rest, "
+        "simulated-time budget spent)",
+        executed=True,
+    ),
 )
-"""Every failure reason a record can hold."""
+"""Every failure reason a record can hold: the plan's, then the execution's (``exec_*``)."""
+
+EXEC_FAILURE_REASONS: tuple[str, ...] = tuple(r.name for r in FAILURE_REASONS if r.executed)
+"""Failure reasons of an execution in physics (``exec_failure_reason`` of an executed plan)."""
 
 FAILURE: MappingProxyType[str, FailureReason] = MappingProxyType({r.name: r for r in FAILURE_REASONS})
 """Failure reasons by name."""
@@ -200,7 +303,7 @@ def is_failure_reason(value: str) -> bool:
 
 
 def _unit(c: Column) -> str:
-    return f" [{c.unit}]" if c.unit and c.unit != "count" else ""
+    return f" [{c.unit}]" if c.unit and c.unit not in ("count", "fraction") else ""
 
 
 def record_columns_markdown() -> str:
@@ -212,8 +315,8 @@ def record_columns_markdown() -> str:
 
 def failure_reasons_markdown() -> str:
     """The README's table of failure reasons (generated here; a test keeps the README in step)."""
-    lines = ["| failure_reason | meaning |", "|---|---|"]
+    lines = ["| failure_reason | verdict | meaning |", "|---|---|---|"]
     for r in FAILURE_REASONS:
         value = f"{r.name}:<segment>" if r.per_segment else r.name
-        lines.append(f"| `{value}` | {r.meaning} |")
+        lines.append(f"| `{value}` | {'executed' if r.executed else 'planned'} | {r.meaning} |")
     return "\n".join(lines)

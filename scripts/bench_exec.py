@@ -1,39 +1,65 @@
-"""Benchmark: physics execution on one core — simulated seconds per wall second, cost per trial.
+"""Benchmark: physics execution on one core — simulated seconds per second, before and after, side by side.
 
-Prints:
+Prints, in one run:
 
-1. the machine: cores, load average (other processes share the cores: read the ratios with it);
-2. simulated seconds per wall second of the physics scene alone: the arm moving with nothing to
-   touch, the can scene, the pouring scene with its content;
-3. hand-made executions (IK segments, no planner): the side grasp of master_chef_can lifted,
-   held 2 s, put back; white_cup poured into red_cup: simulated / wall seconds, outcome;
-4. planned trials (``trial_result`` of the study code): every selection's plan executed in
-   physics; per task, simulated seconds per wall second, outcomes, and the cost of execution per
-   trial next to the cost of ranking and planning.
+1. the machine: cores, pinning, load average (other processes share the cores: compare the columns
+   of one run, measured at the same moment, rather than figures of different runs);
+2. the settings that differ between *before* (the baseline settings: 4 ms step, MuJoCo's refsafe
+   clamp, particles colliding with each other) and *after* (the defaults of ``ExecConfig``);
+3. raw stepping of the physics scene (``mj_step`` in blocks of one control interval, no Python per
+   step) under both settings: the arm moving alone, a held-still can awake, the pouring scene with
+   its 20 particles awake;
+4. executions of the same plans under three setups, each in its own process and alternated over
+   ``--rounds`` rounds (the fastest round counts): the committed physics code at ``--baseline-rev``
+   with its settings; the current code with the baseline settings; the current code with its
+   defaults. Plans: the hand-made side grasp of master_chef_can (lift 10 cm, hold 2 s, put back),
+   white_cup poured into red_cup (IK segments), and every successful selection's plan of
+   ``--trials`` planned trials per task. Per group: simulated seconds per CPU second and per wall
+   second, and the verdicts;
+5. per planned trial: the cost of executing its plans (after) beside the cost of ranking and of
+   planning (the trial's own wall time outside planning, and the plan time of its distinct grasps).
 
-Run: ``.venv/bin/python scripts/bench_exec.py [--trials 3] [--cores 1]`` (about a minute).
+Run: ``.venv/bin/python scripts/bench_exec.py [--trials 3] [--rounds 2] [--cores 1]`` (about 2 minutes).
+``--baseline-rev none`` skips the committed-code column (no git needed).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import pickle
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 from collections import Counter
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
-import mujoco
 import numpy as np
 
 REPO = Path(__file__).resolve().parent.parent
 Q_REF = np.array([0.0, 0.3, 0.0, 1.6, 0.0, 1.2, 0.0])
 Z_TABLE = 0.722
+BASELINE_REV = "7f47b61"  # the commit that brought the physics core (graspbench/sim)
+GROUPS = ("can, hand-made", "pour, hand-made", "pick_place, planned", "pour, planned")
+
+
+def baseline_settings() -> dict[str, Any]:
+    """ExecConfig overrides of the baseline: the settings before this benchmark's choices."""
+    return {"timestep": 0.004, "refsafe": True, "particle_collisions": True}
+
+
+def load() -> str:
+    """The 1-minute load average."""
+    return f"{os.getloadavg()[0]:.2f}"
 
 
 def pin_cores(n: int) -> str:
-    """Restrict this process to ``n`` cores; returns a description."""
+    """Restrict this process (and its children) to ``n`` cores; returns a description."""
     if hasattr(os, "sched_setaffinity"):
         cpus = sorted(os.sched_getaffinity(0))[: max(1, n)]
         os.sched_setaffinity(0, set(cpus))
@@ -41,58 +67,71 @@ def pin_cores(n: int) -> str:
     return "not pinned (no sched_setaffinity here)"
 
 
+# ----------------------------------------------------------------------------- raw stepping
 def raw_stepping(seconds: float) -> None:
-    """Stepping alone (no checks, no Python per step): arm moving free, can scene, pour scene."""
+    """Stepping alone (no checks, no Python per step) under the baseline and the current settings."""
+    import mujoco
+
     from graspbench import spatial
+    from graspbench.sim.config import ExecConfig
     from graspbench.sim.model import build_physics_model, reset
     from graspbench.world.scene import WorldSpec
 
-    print("\n## Raw stepping (mj_step in blocks of one control interval)")
-    print(f"{'scene':44s} {'step [µs]':>10s} {'sim s / wall s':>15s}")
+    print("\n## Raw stepping (mj_step in blocks of one control interval; sim s per CPU s)")
+    print(f"{'scene':44s} {'before [µs/step]':>16s} {'after [µs/step]':>15s} {'before':>7s} {'after':>7s}")
     T_obj = spatial.make_T(np.eye(3), [0.60, -0.25, Z_TABLE])
     T_rec = spatial.make_T(np.eye(3), [0.60, -0.45, Z_TABLE])
     cases = (
         ("arm moving, object asleep on the table", WorldSpec("master_chef_can"), None, True),
         ("arm at rest, object awake", WorldSpec("master_chef_can"), None, False),
-        (
-            "white_cup with 20 particles awake, red_cup",
-            WorldSpec("white_cup", receiver="red_cup"),
-            T_rec,
-            False,
-        ),
+        ("white_cup, 20 particles awake, red_cup", WorldSpec("white_cup", receiver="red_cup"), T_rec, False),
     )
     for name, world, T_r, move in cases:
-        pm = build_physics_model(world)
-        m, d = pm.model, pm.data
-        reset(pm, Q_REF, np.zeros(6), T_obj, None, T_r)
-        mujoco.mj_step(m, d, nstep=round(1.0 / m.opt.timestep))  # settle (and fall asleep)
-        if not move:
-            m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-        per = round(pm.cfg.time_step_traj / m.opt.timestep)
-        n = round(seconds / m.opt.timestep / per)
-        t0 = time.perf_counter()
-        for k in range(n):
-            if move:
-                d.ctrl[:7] = Q_REF + 0.3 * np.sin(0.5 * k * per * m.opt.timestep)
-            mujoco.mj_step(m, d, nstep=per)
-        wall = time.perf_counter() - t0
-        sim = n * per * m.opt.timestep
-        print(f"{name:44s} {1e6 * wall / (n * per):10.1f} {sim / wall:15.0f}")
+        row = []
+        for cfg in (ExecConfig(**baseline_settings()), ExecConfig()):
+            pm = build_physics_model(world, cfg)
+            m, d = pm.model, pm.data
+            reset(pm, Q_REF, np.zeros(6), T_obj, None, T_r)
+            mujoco.mj_step(m, d, nstep=round(1.0 / m.opt.timestep))  # settle (and fall asleep)
+            if not move:
+                m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+            per = round(cfg.time_step_traj / m.opt.timestep)
+            n = round(seconds / cfg.time_step_traj)
+            c0 = time.process_time()
+            for k in range(n):
+                if move:
+                    d.ctrl[:7] = Q_REF + 0.3 * np.sin(0.5 * k * cfg.time_step_traj)
+                mujoco.mj_step(m, d, nstep=per)
+            cpu = time.process_time() - c0
+            row.append((1e6 * cpu / (n * per), n * cfg.time_step_traj / cpu))
+        (b_us, b_x), (a_us, a_x) = row
+        print(f"{name:44s} {b_us:16.1f} {a_us:15.1f} {b_x:7.0f} {a_x:7.0f}")
 
 
-def hand_made() -> None:
-    """IK-made executions: independent of the planner, the same on every machine."""
+# ----------------------------------------------------------------------------- the plans
+def _plan(
+    group: str, task: str, world: Mapping[str, str | None], segments: Any, **poses: Any
+) -> dict[str, Any]:
+    """A plan as plain data (strings and arrays), readable by the code of any revision."""
+    return {
+        "group": group,
+        "task": task,
+        "world": dict(world),
+        "segments": [(s.name, np.asarray(s.path, dtype=float), bool(s.held)) for s in segments],
+        **{k: None if v is None else np.asarray(v, dtype=float) for k, v in poses.items() if k != "dwell_s"},
+        "dwell_s": poses.get("dwell_s"),
+    }
+
+
+def hand_made_plans() -> list[dict[str, Any]]:
+    """The IK-made executions of the tests: independent of the planner, the same on every machine."""
     from graspbench import spatial
     from graspbench.grasps import GraspConfig, generate_grasps
     from graspbench.robot.arm import load_arm
-    from graspbench.sim.execute import execute
-    from graspbench.sim.model import build_physics_model
     from graspbench.sim.scenario import pick_and_lift, pour_over
     from graspbench.world.collision import CollisionChecker
     from graspbench.world.scene import World, WorldSpec
 
-    print("\n## Hand-made executions (IK segments)")
-    print(f"{'execution':44s} {'sim [s]':>8s} {'wall [s]':>9s} {'cpu [s]':>8s} {'sim/wall':>9s}  verdict")
     arm = load_arm()
     world = World(WorldSpec("master_chef_can"))
     g = min(
@@ -102,8 +141,12 @@ def hand_made() -> None:
     )  # fmt: skip
     T_o = spatial.make_T(np.eye(3), [0.60, -0.25, Z_TABLE])
     sc = pick_and_lift(arm, T_o, g.T_object_hand, g.preshape, Q_REF)
-    pm = build_physics_model(WorldSpec("master_chef_can"))
-    runs = [("can: lift 10 cm, hold 2 s, put back", pm, sc, {"lift": 2.0})]
+    can = {"object": "master_chef_can", "fixture": "none", "receiver": None}
+    out = [
+        _plan("can, hand-made", sc.task, can, sc.segments, T_world_start=sc.T_world_start,
+              T_world_goal=sc.T_world_goal, T_object_hand=sc.T_object_hand, preshape=sc.preshape,
+              T_world_fixture=None, T_world_receiver=None, dwell_s={"lift": 2.0})
+    ]  # fmt: skip
     w2 = World(WorldSpec("white_cup", receiver="red_cup"))
     cc = CollisionChecker(w2)
     gc = next(
@@ -121,51 +164,32 @@ def hand_made() -> None:
         arm, T_c, gc.T_object_hand, gc.preshape, Q_REF, lip, [0.0, -obj.radius, obj.height],
         [1.0, 0.0, 0.0], np.deg2rad(-120.0), T_r, free_mask=cc.free_mask,
     )  # fmt: skip
-    runs.append(("white_cup poured into red_cup (20 particles)", build_physics_model(w2.spec), sc2, {}))
-    for name, model, s, dwell in runs:
-        execute(
-            model,
-            s.segments,
-            s.task,
-            s.T_world_start,
-            s.T_world_goal,
-            s.T_object_hand,
-            s.preshape,
-            T_world_receiver=s.T_world_receiver,
-            dwell_s=dwell,
-        )  # fmt: skip  (warm-up)
-        c0 = time.process_time()
-        ex = execute(model, s.segments, s.task, s.T_world_start, s.T_world_goal, s.T_object_hand, s.preshape,
-                     T_world_receiver=s.T_world_receiver, dwell_s=dwell)  # fmt: skip
-        cpu = time.process_time() - c0
-        verdict = "success" if ex.success else ex.failure_reason
-        print(f"{name:44s} {ex.exec_sim_s:8.1f} {ex.exec_wall_s:9.2f} {cpu:8.2f} "
-              f"{ex.exec_sim_s / ex.exec_wall_s:9.0f}  {verdict}")  # fmt: skip
+    cup = {"object": "white_cup", "fixture": "none", "receiver": "red_cup"}
+    out.append(
+        _plan("pour, hand-made", sc2.task, cup, sc2.segments, T_world_start=sc2.T_world_start,
+              T_world_goal=sc2.T_world_goal, T_object_hand=sc2.T_object_hand, preshape=sc2.preshape,
+              T_world_fixture=None, T_world_receiver=sc2.T_world_receiver)
+    )  # fmt: skip
+    return out
 
 
-def planned(trials: int) -> None:
-    """Planned trials of the study code, every selection's plan executed in physics."""
+def planned_plans(trials: int) -> tuple[list[dict[str, Any]], dict[str, tuple[float, float, int]]]:
+    """Successful plans of ``trials`` planned trials per task, and per task (rank s, plan s, trials)."""
     from graspbench.experiment.key import TrialKey
     from graspbench.experiment.settings import StudySettings
     from graspbench.experiment.trial import trial_result
-    from graspbench.sim.execute import execute
-    from graspbench.sim.model import build_physics_model
     from graspbench.tasks.pick_place import FIXTURE_OF_VARIANT
-    from graspbench.world.scene import WorldSpec
 
-    settings = StudySettings()
-    print("\n## Planned trials, every selection's plan executed")
-    header = (f"{'task':28s} {'plans':>5s} {'sim [s]':>8s} {'wall [s]':>8s} {'sim/wall':>8s} "
-              f"{'rank/trial':>10s} {'plan/trial':>10s} {'exec/trial':>10s}  verdicts")  # fmt: skip
-    print(header)
+    settings = StudySettings(execute=None)  # this bench executes the plans itself
+    plans: list[dict[str, Any]] = []
+    cost: dict[str, tuple[float, float, int]] = {}
     for task, variant, obj, rec in (
         ("pick_place", "on_table", "master_chef_can", None),
         ("pour", "pour", "white_cup", "red_cup"),
     ):
-        pm = None
-        sim = wall = rank = plan = 0.0
-        n_plans = 0
-        verdicts: Counter[str] = Counter()
+        fixture = FIXTURE_OF_VARIANT[variant] if task == "pick_place" else "none"
+        world = {"object": obj, "fixture": fixture, "receiver": rec}
+        rank = plan = 0.0
         for trial in range(trials):
             key = TrialKey(task=task, variant=variant, object=obj, receiver=rec, trial=trial, seed=0)
             t0 = time.perf_counter()
@@ -181,46 +205,180 @@ def planned(trials: int) -> None:
                 if not sel.outcome.success or sel.state is None:
                     continue
                 st = sel.state
-                if pm is None:
-                    fixture = FIXTURE_OF_VARIANT[variant] if task == "pick_place" else "none"
-                    pm = build_physics_model(WorldSpec(obj, fixture=fixture, receiver=rec))
-                ex = execute(pm, sel.outcome.segments, task, st.T_world_start, st.T_world_goal,
-                             st.T_object_hand, st.preshape, T_world_fixture=st.T_world_fixture,
-                             T_world_receiver=st.T_world_receiver)  # fmt: skip
-                sim += ex.exec_sim_s
-                wall += ex.exec_wall_s
-                n_plans += 1
-                verdicts["success" if ex.success else ex.failure_reason] += 1
+                plans.append(
+                    _plan(f"{task}, planned", task, world, sel.outcome.segments,
+                          T_world_start=st.T_world_start, T_world_goal=st.T_world_goal,
+                          T_object_hand=st.T_object_hand, preshape=st.preshape,
+                          T_world_fixture=st.T_world_fixture, T_world_receiver=st.T_world_receiver)
+                )  # fmt: skip
             plan += plan_t
             rank += max(t_trial - plan_t, 0.0)
-        name = f"{task} {obj}" + (f" -> {rec}" if rec else "")
-        ratio = sim / wall if wall else float("nan")
-        print(f"{name:28s} {n_plans:5d} {sim:8.1f} {wall:8.2f} {ratio:8.0f} {rank / trials:10.2f} "
-              f"{plan / trials:10.2f} {wall / trials:10.2f}  {dict(verdicts)}")  # fmt: skip
+        cost[task] = (rank, plan, trials)
+    return plans, cost
+
+
+# ----------------------------------------------------------------------------- the worker
+def worker(plans_file: str, overrides: str) -> None:
+    """Execute the plans with whatever ``graspbench`` is first on ``sys.path``; print JSON results.
+
+    Uses only the interface the committed physics code already had (``build_physics_model``,
+    ``execute``), so the same worker times the code of any revision since.
+    """
+    from dataclasses import dataclass
+
+    from graspbench.sim.config import ExecConfig
+    from graspbench.sim.execute import execute
+    from graspbench.sim.model import build_physics_model
+    from graspbench.world.scene import WorldSpec
+
+    @dataclass(frozen=True)
+    class Segment:
+        name: str
+        path: np.ndarray
+        held: bool
+
+    with open(plans_file, "rb") as f:
+        plans = pickle.load(f)
+    cfg = ExecConfig(**json.loads(overrides))
+    models: dict[str, Any] = {}
+
+    def run(p: dict[str, Any]) -> Any:
+        w = p["world"]
+        key = json.dumps(w, sort_keys=True)
+        if key not in models:
+            spec = WorldSpec(w["object"], fixture=w["fixture"], receiver=w["receiver"])
+            models[key] = build_physics_model(spec, cfg)
+        segs = [Segment(n, q, h) for n, q, h in p["segments"]]
+        return execute(models[key], segs, p["task"], p["T_world_start"], p["T_world_goal"],
+                       p["T_object_hand"], p["preshape"], cfg, T_world_fixture=p["T_world_fixture"],
+                       T_world_receiver=p["T_world_receiver"], dwell_s=p["dwell_s"])  # fmt: skip
+
+    for p in {p["group"]: p for p in plans}.values():  # warm-up: imports, first compilations
+        run(p)
+    out = []
+    for p in plans:
+        c0, w0 = time.process_time(), time.perf_counter()
+        ex = run(p)
+        out.append({"group": p["group"], "sim": ex.exec_sim_s, "cpu": time.process_time() - c0,
+                    "wall": time.perf_counter() - w0, "verdict": ex.failure_reason or "success",
+                    "slip_mm": 1000.0 * ex.slip_m, "poured": ex.poured_fraction})  # fmt: skip
+    print(json.dumps(out))
+
+
+def _extract(rev: str, into: Path) -> Path:
+    """The tree of ``rev`` (graspbench, assets, configs) under ``into`` (read-only git)."""
+    archive = subprocess.run(
+        ["git", "-C", str(REPO), "archive", rev, "graspbench", "assets", "configs"],
+        check=True, capture_output=True,
+    ).stdout  # fmt: skip
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
+    return into
+
+
+def _run_worker(tree: Path, plans_file: Path, overrides: dict[str, Any]) -> list[dict[str, Any]]:
+    code = (
+        f"import sys; sys.path.insert(0, {str(tree)!r}); sys.path.insert(1, {str(REPO / 'scripts')!r}); "
+        f"import bench_exec; bench_exec.worker({str(plans_file)!r}, {json.dumps(overrides)!r})"
+    )
+    res = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, cwd=tree)
+    return list(json.loads(res.stdout.strip().splitlines()[-1]))
+
+
+def executions(plans: list[dict[str, Any]], rev: str | None, rounds: int) -> dict[str, list[dict[str, Any]]]:
+    """Run the plans under each setup, alternating setups over ``rounds``.
+
+    Each plan keeps its smallest CPU and wall time over the rounds (the least disturbed by the other
+    processes on the machine); its outcome is the same in every round (execution is deterministic).
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        plans_file = Path(tmp) / "plans.pkl"
+        with open(plans_file, "wb") as f:
+            pickle.dump(plans, f)
+        setups: list[tuple[str, Path, dict[str, Any]]] = []
+        if rev:
+            setups.append((f"committed {rev}", _extract(rev, Path(tempfile.mkdtemp(dir=tmp))), {}))
+        setups += [("current, baseline settings", REPO, baseline_settings()), ("current, defaults", REPO, {})]
+        best: dict[str, list[dict[str, Any]]] = {}
+        for _ in range(rounds):
+            for name, tree, overrides in setups:
+                res = _run_worker(tree, plans_file, overrides)
+                if name in best:
+                    for old, new in zip(best[name], res, strict=True):
+                        old["cpu"], old["wall"] = min(old["cpu"], new["cpu"]), min(old["wall"], new["wall"])
+                else:
+                    best[name] = res
+        return best
+
+
+def report(best: dict[str, list[dict[str, Any]]], cost: dict[str, tuple[float, float, int]]) -> None:
+    """The side-by-side table of the executions and the per-trial costs."""
+    names = list(best)
+    print("\n## Executions of the same plans (sim s per CPU s | per wall s; fastest of the rounds)")
+    head = "  ".join(f"{n:>28s}" for n in names)
+    print(f"{'group':22s} {'plans':>5s} {'sim [s]':>8s}  {head}  after/before")
+    for g in GROUPS:
+        rows = {n: [r for r in best[n] if r["group"] == g] for n in names}
+        if not rows[names[0]]:
+            continue
+        sim = sum(r["sim"] for r in rows[names[-1]])
+        cells, ratios = [], []
+        for n in names:
+            s = sum(r["sim"] for r in rows[n])
+            cpu, wall = sum(r["cpu"] for r in rows[n]), sum(r["wall"] for r in rows[n])
+            cells.append(f"{s / cpu:12.0f} | {s / wall:6.0f}")
+            ratios.append(s / cpu)
+        print(f"{g:22s} {len(rows[names[0]]):5d} {sim:8.1f}  " + "  ".join(f"{c:>28s}" for c in cells)
+              + f"  {ratios[-1] / ratios[0]:11.2f}x")  # fmt: skip
+    print("\nverdicts (slip [mm], poured share):")
+    for g in GROUPS:
+        for n in names:
+            mine = [r for r in best[n] if r["group"] == g]
+            if mine:
+                v = Counter(r["verdict"] for r in mine)
+                slips = " ".join(f"{r['slip_mm']:.1f}" for r in mine[:12])
+                poured = " ".join(f"{r['poured']:.2f}" for r in mine[:12]) if g.startswith("pour") else ""
+                print(f"  {g:20s} {n:28s} {dict(v)}  slip {slips}  {poured}")
+    print("\n## Cost per planned trial [s]: ranking, planning, execution (CPU; after, and before)")
+    print(f"{'task':12s} {'rank/trial':>10s} {'plan/trial':>10s} {'exec/trial':>10s} {'exec before':>11s}")
+    for task, (rank, plan, trials) in cost.items():
+        after = sum(r["cpu"] for r in best[names[-1]] if r["group"] == f"{task}, planned") / trials
+        before = sum(r["cpu"] for r in best[names[0]] if r["group"] == f"{task}, planned") / trials
+        print(f"{task:12s} {rank / trials:10.2f} {plan / trials:10.2f} {after:10.2f} {before:11.2f}")
     print("rank/trial: the trial's wall time outside planning (sampling, m_a, goal guesses); plan/trial: "
-          "plan_time_s of its distinct grasps; exec/trial: physics of its successful plans [s].")  # fmt: skip
+          "plan_time_s of its distinct grasps; exec/trial: physics of its successful plans.")  # fmt: skip
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=3, help="planned trials per task")
+    ap.add_argument("--rounds", type=int, default=2, help="alternated rounds of the execution setups")
     ap.add_argument("--cores", type=int, default=1, help="cores to pin the process to")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds of the raw stepping cases")
+    ap.add_argument("--baseline-rev", default=BASELINE_REV, help="committed code to compare ('none': skip)")
     args = ap.parse_args()
     sys.path.insert(0, str(REPO))
-    pinned = pin_cores(args.cores)
-    print(f"# bench_exec: MuJoCo {mujoco.__version__}, Python {platform.python_version()}, "
-          f"{os.cpu_count()} cores, {pinned}, load average {os.getloadavg()[0]:.2f}")  # fmt: skip
+    import mujoco
+
     from graspbench.sim.config import ExecConfig
 
-    c = ExecConfig()
-    print(f"timestep {c.timestep} s, control interval {c.time_step_traj} s, {c.solver} solver "
-          f"({c.iterations} it.), {c.cone} cones, impratio {c.impratio}, {c.n_particles} particles of "
-          f"r = {c.particle_radius} m")  # fmt: skip
+    pinned = pin_cores(args.cores)
+    print(f"# bench_exec: MuJoCo {mujoco.__version__}, Python {platform.python_version()}, "
+          f"{os.cpu_count()} cores, {pinned}, load average {load()}")  # fmt: skip
+    before, after = ExecConfig(**baseline_settings()), ExecConfig()
+    changed = {k: (getattr(before, k), getattr(after, k)) for k in baseline_settings()}
+    print("settings before -> after: " + ", ".join(f"{k} {b} -> {a}" for k, (b, a) in changed.items())
+          + f"; control interval {after.time_step_traj} s, {after.solver} ({after.iterations} it.), "
+          f"{after.cone} cones, impratio {after.impratio}, {after.n_particles} particles of r = "
+          f"{after.particle_radius} m")  # fmt: skip
     raw_stepping(args.seconds)
-    hand_made()
-    planned(args.trials)
-    print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
+    plans = hand_made_plans()
+    more, cost = planned_plans(args.trials)
+    rev = None if args.baseline_rev.lower() == "none" else args.baseline_rev
+    print(f"\n(planned {len(more)} successful plans; executing under {2 + bool(rev)} setups, "
+          f"{args.rounds} rounds, load average {load()})")  # fmt: skip
+    best = executions(plans + more, rev, args.rounds)
+    report(best, cost)
+    print(f"\nload average at the end: {load()}")
 
 
 if __name__ == "__main__":

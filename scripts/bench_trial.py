@@ -76,7 +76,7 @@ def main() -> None:
 
     from graspbench.experiment.trial import StudySettings, run_trial
 
-    settings = StudySettings()
+    settings = StudySettings(execute=None)  # ranking and planning (scripts/bench_exec.py: execution)
     print("== machine")
     print(f"platform   {platform.platform()}   python {sys.version.split()[0]}")
     print(f"cores      {os.cpu_count()} present, {pinned}; load average {os.getloadavg()[0]:.2f} (1 min)")
@@ -121,7 +121,7 @@ def main() -> None:
     print(f"{head}{'paper min..max':>17}{'paper/ours':>14}")
     for task in ("pick_place", "pour"):
         sel = df[df["task"] == task]
-        ok = sel[sel["success"].astype(bool)]["plan_time_s"].to_numpy(float)
+        ok = sel[sel["plan_success"].astype(bool)]["plan_time_s"].to_numpy(float)
         pp = paper[paper["task"] == task]["plan_time_s"]
         lo, hi = float(pp.min()), float(pp.max())
         if ok.size:
@@ -151,7 +151,7 @@ def main() -> None:
             f"{task:<12}{w:>9.3f}{f'{r:.3f} ({r / w:.0%})':>15}{f'{p:.3f} ({p / w:.0%})':>15}"
             f"{f'{rest:.3f} ({rest / w:.0%})':>15}"
         )
-    reasons = df[~df["success"].astype(bool)]["failure_reason"].value_counts()
+    reasons = df[~df["plan_success"].astype(bool)]["failure_reason"].value_counts()
     if len(reasons):
         print("\nfailure reasons: " + ", ".join(f"{k} {v}" for k, v in reasons.items()))
 

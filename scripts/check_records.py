@@ -7,6 +7,12 @@ column but the wall-time ones. Run after a refactor that must not change behavio
     .venv/bin/python scripts/check_records.py                 # trials 0-9 of results/paper
     .venv/bin/python scripts/check_records.py --trials 3 --workers 2
 
+The committed ``results/paper`` was made without physics execution, so the rerun passes
+``execute=none`` unless the overrides choose ``execute=...`` themselves (for a study made with
+execution). Columns present in one table only (e.g. the executed columns of a rerun without
+execution, all missing) are not compared; records of the older format (planned success named
+``success``) are read under today's names.
+
 Prints the number of rows compared and every differing cell; exits 1 on any difference.
 """
 
@@ -20,13 +26,20 @@ from pathlib import Path
 
 import pandas as pd
 
+from graspbench.experiment.store import upgrade_columns
 from graspbench.vocabulary import KEY_COLUMNS, RECORD_COLUMNS, TIME_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _normalise(df: pd.DataFrame) -> pd.DataFrame:
-    cols = [c for c in RECORD_COLUMNS if c in df.columns and c not in TIME_COLUMNS]
+def _normalise(df: pd.DataFrame, other: pd.DataFrame) -> pd.DataFrame:
+    """The non-time record columns ``df`` shares with ``other`` (a column all missing counts as absent)."""
+
+    def present(frame: pd.DataFrame) -> set[str]:
+        return {c for c in frame.columns if frame[c].notna().any() or c in KEY_COLUMNS}
+
+    shared = present(df) & present(other)
+    cols = [c for c in RECORD_COLUMNS if c in shared and c not in TIME_COLUMNS]
     out = df[cols].copy()
     out["receiver"] = out["receiver"].astype(object).where(out["receiver"].notna(), "")
     for c in cols:
@@ -43,8 +56,10 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=0, help="worker processes (0: all cores)")
     ap.add_argument("overrides", nargs="*", help="extra graspbench overrides (the committed study's own)")
     args = ap.parse_args()
-    ref = pd.read_parquet(args.study / "records.parquet")
+    ref = upgrade_columns(pd.read_parquet(args.study / "records.parquet"))
     ref = ref[ref["trial"] < args.trials]
+    chosen = any(o.lstrip("+~").startswith("execute") for o in args.overrides)
+    execute = [] if chosen else ["execute=none"]
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [
             str(Path(sys.executable).parent / "graspbench"),
@@ -53,12 +68,13 @@ def main() -> int:
             f"output.report_dir={tmp}/report",
             "output.progress=false",
             f"executor.workers={args.workers}",
+            *execute,
             *args.overrides,
         ]
         print("running:", " ".join(cmd[1:]), flush=True)
         subprocess.run(cmd, check=True, cwd=ROOT)
         new = pd.read_parquet(Path(tmp) / "run" / "records.parquet")
-    a, b = _normalise(ref), _normalise(new)
+    a, b = _normalise(ref, new), _normalise(new, ref)
     if len(a) != len(b):
         print(f"row count differs: committed {len(a)}, rerun {len(b)}")
         return 1

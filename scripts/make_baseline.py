@@ -1,7 +1,8 @@
 """Rewrite the success-count baseline of the CI regression check after an intended change.
 
-Runs the fixed-seed regression study (:mod:`graspbench.experiment.regression`), prints how its success
-counts differ from the committed ``results/baseline/regression.csv``, and writes the new counts there.
+Runs the fixed-seed regression study (:mod:`graspbench.experiment.regression`; the conditions of
+``EXECUTED_CONDITIONS`` executed in physics), prints how its planned and executed success counts
+differ from the committed ``results/baseline/regression.csv``, and writes the new counts there.
 Commit the file together with the change that moved the counts.
 
 Usage: .venv/bin/python scripts/make_baseline.py [--workers N]
@@ -31,7 +32,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=0, help="worker processes (0: one per CPU)")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    records = regression_records(workers=args.workers)
+    records = regression_records(workers=args.workers, execute=True)
     errors = error_messages(records)
     if errors:
         raise SystemExit(f"make_baseline: trials raised, baseline not written: {'; '.join(errors)}")

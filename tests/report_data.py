@@ -11,8 +11,12 @@ T, F = True, False
 
 
 def row(**kw: Any) -> dict[str, Any]:
-    """One record row of a successful pick-and-place trial of the Master Chef can, with overrides."""
-    ok = bool(kw.get("success", True))
+    """One record row of a successful pick-and-place trial of the Master Chef can, with overrides.
+
+    ``success=`` sets planned success (``plan_success``); the row has no executed verdict (a study
+    made with ``execute=none``) unless :func:`executed` adds one.
+    """
+    ok = bool(kw.pop("success", kw.get("plan_success", True)))
     out = {
         "task": "pick_place",
         "variant": "on_table",
@@ -22,7 +26,7 @@ def row(**kw: Any) -> dict[str, Any]:
         "seed": 1,
         "selection": "start",
         "grasp_id": 0 if ok else -1,
-        "success": ok,
+        "plan_success": ok,
         "failure_reason": "" if ok else "no_ik_goal",
         "hand_disp_m": 2.5 if ok else np.nan,
         "plan_time_s": 1.0,
@@ -101,3 +105,23 @@ def study(pour_start_rate: float | None = None, n: int = 30) -> pd.DataFrame:
                     )
                 )
     return pd.DataFrame(rows)
+
+
+def executed(records: pd.DataFrame, fails: dict[str, set[int]], reason: str = "exec_slip") -> pd.DataFrame:
+    """Records with the executed verdict: every planned success succeeds in execution except the
+    trials listed per selection in ``fails`` (which fail with ``reason``); a planned failure fails
+    execution for its plan's reason."""
+    out = records.copy()
+    dropped = [bool(t in fails.get(s, set())) for s, t in zip(out["selection"], out["trial"], strict=True)]
+    planned = out["plan_success"].astype(bool).to_numpy()
+    ok = planned & ~np.asarray(dropped, dtype=bool)
+    out["exec_success"] = pd.array(ok, dtype="boolean")
+    out["exec_failure_reason"] = np.where(ok, "", np.where(planned, reason, out["failure_reason"]))
+    out["exec_sim_s"] = np.where(planned, 20.0, np.nan)
+    out["exec_wall_s"] = np.where(planned, 0.2, np.nan)
+    return out
+
+
+def legacy(records: pd.DataFrame) -> pd.DataFrame:
+    """Records in the format before the executed verdict: planned success named ``success``."""
+    return records.rename(columns={"plan_success": "success"})

@@ -245,6 +245,25 @@ def test_random_self_contacts_are_real_foldings(model: mujoco.MjModel) -> None:
     assert n_contact / n < 0.03
 
 
+def test_the_wrist_needs_no_exclusion(model: mujoco.MjModel) -> None:
+    """The shortened forearm clears the flange and the palm over the whole joint-6 range, at any
+    joint 5 and 7: no pair of the wrist is excluded, and none touches."""
+    assert model.nexclude == 0
+    data = mujoco.MjData(model)
+    forearm = model.geom("forearm_collision").id
+    lim6 = model.jnt_range[model.joint("joint6").id, 1]
+    rng = np.random.default_rng(4)
+    gaps: dict[str, list[float]] = {"flange_collision": [], "palm_collision": []}
+    for q6 in np.concatenate([np.linspace(-lim6, lim6, 41), [-lim6, lim6]]):
+        for q5, q7 in rng.uniform(-2.9, 2.9, size=(4, 2)):
+            q = np.array([0.3, 0.5, 0.2, 1.0, q5, q6, q7])
+            assert not {p for p in _self_contacts(model, data, q) if set(p) <= set(WRIST_GROUP)}, q
+            for name, gap in gaps.items():
+                gap.append(mujoco.mj_geomDistance(model, data, forearm, model.geom(name).id, 0.5, None))
+    assert min(gaps["flange_collision"]) > 0.004  # 4.9 mm at |q6| = 2.07 rad
+    assert min(gaps["palm_collision"]) > 0.002  # 2.9 mm
+
+
 def test_attaching_keeps_exclusions_and_actuators() -> None:
     """Attached into a new scene, the robot keeps its exclusions, actuators and keyframe. Attach does
     not carry the child's ``<option>`` over: a parent that sets the same integrator and timestep
@@ -260,7 +279,7 @@ def test_attaching_keeps_exclusions_and_actuators() -> None:
         m = parent.compile()
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST and m.opt.timestep == 0.002
     reference = mujoco.MjModel.from_xml_path(str(lwa4_dir() / "lwa4.xml"))
-    assert m.nexclude == reference.nexclude > 0
+    assert m.nexclude == reference.nexclude
     assert m.nu == reference.nu and m.key("right/home").qpos.shape == (13,)
 
 

@@ -20,11 +20,14 @@ import pandas as pd
 import pytest
 
 from graspbench.experiment.store import RecordStore
+from graspbench.vocabulary import EXEC_COLUMNS, EXEC_FAILURE_REASONS, TIME_COLUMNS, is_failure_reason
 
 BIN = Path(sys.executable).parent
 REPO = Path(__file__).resolve().parents[1]
-TIMING_COLUMNS = ["plan_time_s", "rank_time_s", "segment_times_s"]
-SMOKE = ["+experiment=smoke", "trials=2"]
+TIMING_COLUMNS = list(TIME_COLUMNS)
+# The mechanics of the command (resume, workers, errors) are tested without physics, which would
+# cost seconds per pour; test_smoke_study_executes_in_physics runs the default execute=physics.
+SMOKE = ["+experiment=smoke", "trials=2", "execute=none"]
 # OMPL's path simplifier stops on a wall-clock budget, so its output depends on machine load; without it
 # a trial is a pure function of its key and the records must not depend on the executor.
 UNTIMED = ["planner.simplify=false"]
@@ -48,9 +51,13 @@ def _run(name: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
 
 
 def _study(root: Path, tag: str, *overrides: str) -> tuple[subprocess.CompletedProcess[str], Path, Path]:
+    return _run_study_args(root, tag, *SMOKE, *overrides)
+
+
+def _run_study_args(root: Path, tag: str, *args: str) -> tuple[subprocess.CompletedProcess[str], Path, Path]:
     run_dir, report_dir = root / tag / "run", root / tag / "rep"
     outputs = [f"output.run_dir={run_dir}", f"output.report_dir={report_dir}"]
-    return _run("graspbench", *SMOKE, *overrides, *outputs, cwd=root), run_dir, report_dir
+    return _run("graspbench", *args, *outputs, cwd=root), run_dir, report_dir
 
 
 def _frame(run_dir: Path) -> pd.DataFrame:
@@ -103,6 +110,52 @@ def test_smoke_study_runs_end_to_end(serial_run):
     for name in ("report.md", "tables.md"):
         assert (report_dir / name).is_file() and (report_dir / name).stat().st_size > 0
     assert (run_dir / "records.csv").is_file()
+
+
+def test_without_execution_the_executed_columns_are_missing(serial_run):
+    _, _, report_dir, frame, _ = serial_run
+    assert frame["exec_success"].dtype == "boolean" and frame["exec_success"].isna().all()
+    assert frame[list(EXEC_COLUMNS)].isna().all().all()
+    tables = (report_dir / "tables.md").read_text()
+    assert "executed" not in tables and "Table E1" not in tables
+
+
+@pytest.fixture(scope="module")
+def physics_run(root):
+    """The smoke study at one trial per condition, executed in physics (the default, stated)."""
+    proc, run_dir, report_dir = _run_study_args(
+        root, "physics", "+experiment=smoke", "trials=1", "execute=physics", "executor=serial"
+    )
+    _ok(proc)
+    return proc, _frame(run_dir), report_dir
+
+
+def test_smoke_study_executes_in_physics(physics_run):
+    proc, frame, report_dir = physics_run
+    assert "2 trials run" in proc.stdout and "; executed: " in proc.stdout
+    assert len(frame) == 2 * 5 and frame["exec_success"].notna().all()
+    planned = frame[frame["plan_success"]]
+    assert not planned.empty
+    for _, r in planned.iterrows():  # every successful plan was executed and measured
+        assert r["exec_failure_reason"] in ("", *EXEC_FAILURE_REASONS)
+        assert bool(r["exec_success"]) == (r["exec_failure_reason"] == "")
+        assert r["exec_sim_s"] > 1.0 and 0.0 < r["exec_wall_s"] < 300.0
+        assert r["slip_m"] >= 0.0 and r["exec_contact_force_n"] >= 0.0 and r["exec_tracking_error_rad"] >= 0.0
+        if r["exec_success"]:
+            assert r["exec_failed_phase"] == ""
+        if r["task"] == "pour":
+            assert 0.0 <= r["poured_fraction"] <= 1.0 and 0.0 <= r["spilled_fraction"] <= 1.0
+            assert r["poured_fraction"] + r["spilled_fraction"] <= 1.0 + 1e-9
+        elif r["exec_success"]:
+            assert r["place_error_m"] <= 0.02 and r["tilt_deg"] <= 10.0
+    failed = frame[~frame["plan_success"]]
+    assert not failed["exec_success"].any()
+    assert (failed["exec_failure_reason"] == failed["failure_reason"]).all()
+    assert all(is_failure_reason(v) for v in frame["exec_failure_reason"])
+    tables = (report_dir / "tables.md").read_text()
+    assert "; executed " in tables and "**Table E1.**" in tables
+    report = (report_dir / "report.md").read_text()
+    assert "### On planned success" in report and "### On executed success" in report
 
 
 def test_rerun_resumes_without_running_trials(serial_run, resumed):
@@ -198,6 +251,10 @@ def _main_in_process(args: list[str], cwd: Path, monkeypatch, capsys) -> subproc
         ([*SWEEP, "output.run_dir=runs/same", "seed=0,1"], "sweep jobs #0 and #1 would share the run folder"),
         (["hydra.mode=MULTIRUN", "+experiment=smoke", "planner=nope,rrt"], "sweep job #0"),
         (["+experiment=smoke", "~trials"], "key trials is missing (removed with ~trials?)"),
+        (["+experiment=smoke", "execute=none", "execute.tilt_deg=5"], "cannot be set with execute=none"),
+        (["+experiment=smoke", "execute=fast"], "Available options in 'execute': none, physics"),
+        (["+experiment=smoke", "execute.timestep=0.5"], "execute.timestep must be at most 0.01 s"),
+        (["+experiment=smoke", "execute.tilt_dg=5"], "keys of execute: "),
         (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
     ],
     ids=[
@@ -220,6 +277,10 @@ def _main_in_process(args: list[str], cwd: Path, monkeypatch, capsys) -> subproc
         "sweep_shared_folder",
         "multirun_by_config",
         "deleted_key",
+        "execute_none_with_a_key",
+        "unknown_execute_option",
+        "bad_execute_value",
+        "misspelt_execute_key",
         "unknown_flag",
     ],
 )
@@ -339,8 +400,8 @@ def test_sweep_jobs_with_unfinished_trials_are_found(tmp_path: Path) -> None:
 
     key = ("pick_place", "on_table", "mug", None, 0, 0)
     rows: dict[str, list[dict[str, Any]]] = {
-        "good": [{"selection": "start", "success": True}],
-        "bad": [{"selection": None, "success": False, "failure_reason": "error", "error": "E: x"}],
+        "good": [{"selection": "start", "plan_success": True}],
+        "bad": [{"selection": None, "plan_success": False, "failure_reason": "error", "error": "E: x"}],
     }
     for name, r in rows.items():
         store = RecordStore(tmp_path / name, settings={"study": 1})
@@ -391,8 +452,9 @@ def test_trials_that_raise_exit_1_with_a_summary_and_are_retried(tmp_path, monke
 # ------------------------------------------------------------------------- the README's commands
 README = Path(__file__).resolve().parents[1] / "README.md"
 README_SECTIONS = ("## Running studies", "### Sweeps and clusters")
-# Smoke size: one trial per condition, one object, no progress bar (the README's commands stay as written).
-SMOKE_SIZE = ["trials=1", "output.progress=false"]
+# Smoke size: one trial per condition, one object, no progress bar, no physics (seconds per pour; the
+# smoke study in physics has its own test); the README's commands stay as written.
+SMOKE_SIZE = ["trials=1", "output.progress=false", "execute=none"]
 SMOKE_OBJECT = "object=pringles"  # in every study of the shipped experiments
 
 

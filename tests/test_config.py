@@ -14,16 +14,17 @@ from hydra import compose, initialize_config_dir
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
 
-from graspbench.config import register_schema, study_from_config
+from graspbench.config import app_schema, register_schema, study_from_config
 from graspbench.errors import ConfigError, GraspbenchError, UnknownNameError
 from graspbench.experiment.settings import StudySettings
 from graspbench.metric import MetricConfig
 from graspbench.paths import configs_dir
 from graspbench.planning.config import PlannerConfig
+from graspbench.sim.config import ExecConfig
 from graspbench.vocabulary import SELECTIONS as VOCABULARY_SELECTIONS
 from graspbench.world.catalog import list_objects, objects_with_role
 
-GROUPS = ("robot", "scene", "task", "planner", "metric", "executor", "object", "experiment")
+GROUPS = ("robot", "scene", "task", "planner", "metric", "executor", "execute", "object", "experiment")
 PICK_PLACE_OBJECTS = ("master_chef_can", "green_plushie", "pringles", "soft_scrub", "sun_maid", "yellow_cone")
 POURED = ("pringles", "white_cup", "soft_scrub")
 RECEIVERS = ("red_cup", "red_plate", "red_bowl")
@@ -154,6 +155,9 @@ def test_every_group_option_composes(group, option):
     if group == "experiment":
         cfg = _compose(f"+experiment={option}")
         assert cfg.name == option
+    elif group == "execute" and option == "none":  # a global package: it sets the node to null
+        cfg = _compose(f"{group}={option}")
+        assert cfg[group] is None
     else:
         cfg = _compose(f"{group}={option}")
         with open(configs_dir() / group / f"{option}.yaml") as f:
@@ -309,7 +313,6 @@ def test_the_schema_defaults_are_the_settings_defaults():
     cfg = _compose("metric.psi_step_deg=10.0")  # the value the metric group sets, as an override
     study = study_from_config(cfg)
     assert study.settings == StudySettings(object_dirs=())
-    from graspbench.config import app_schema
 
     schema = OmegaConf.structured(app_schema())
     assert schema.metric.psi_step_deg == MetricConfig().psi_step_deg
@@ -319,6 +322,65 @@ def test_the_schema_defaults_are_the_settings_defaults():
     assert schema.task.pick_place.min_separation == StudySettings().pick_place.region.min_separation
     assert schema.task.pour.edge_margin == StudySettings().pour.region.edge_margin
     assert schema.planner.name == PlannerConfig().name
+
+
+# ------------------------------------------------------------------------------------ execution
+def test_the_default_executes_in_physics_with_the_settings_defaults():
+    study = study_from_config(_compose())
+    assert study.settings.execute == ExecConfig() == StudySettings().execute
+
+
+def test_execute_none_judges_plans_only():
+    cfg = _compose("+experiment=smoke", "execute=none")
+    assert cfg.execute is None
+    assert study_from_config(cfg).settings.execute is None
+
+
+def test_physics_yaml_states_the_thresholds_at_their_defaults():
+    """The verdict's thresholds live in configs; every other setting keeps ExecConfig's default."""
+    written = yaml.safe_load((configs_dir() / "execute" / "physics.yaml").read_text())
+    defaults = ExecConfig()
+    thresholds = {"held_drift_m", "held_drift_deg", "drop_distance_m", "knock_m", "knock_deg", "tilt_deg",
+                  "place_error_m", "rest_speed", "rest_angular_speed", "pour_fraction", "contact_force_n",
+                  "max_sim_s"}  # fmt: skip
+    assert set(written) == thresholds
+    for name, value in written.items():
+        assert value == getattr(defaults, name), name
+    composed = OmegaConf.to_container(_compose("execute=physics").execute)
+    assert isinstance(composed, dict) and set(composed) == set(defaults.__dataclass_fields__)
+    schema = OmegaConf.structured(app_schema())
+    assert list(schema.execute.velocity_limits) == list(defaults.velocity_limits)
+    assert schema.execute.timestep == defaults.timestep
+
+
+def test_execution_overrides_reach_the_settings():
+    study = study_from_config(
+        _compose("+experiment=smoke", "execute.place_error_m=0.03", "execute.pad_friction=[0.9,0.005,0.0001]")
+    )
+    assert study.settings.execute is not None
+    assert study.settings.execute.place_error_m == 0.03
+    assert study.settings.execute.pad_friction == (0.9, 0.005, 0.0001)
+    assert study.settings.execute == ExecConfig(place_error_m=0.03, pad_friction=(0.9, 0.005, 0.0001))
+
+
+@pytest.mark.parametrize(
+    ("override", "needle"),
+    [
+        ("execute.timestep=0.5", "execute.timestep must be at most 0.01 s"),
+        ("execute.solver=magic", "execute.solver 'magic' is not valid; valid values are: newton, cg, pgs"),
+        ("execute.pour_fraction=1.5", "execute.pour_fraction must be in (0, 1]"),
+        ("execute.velocity_limits=[0.4,0.4]", "execute.velocity_limits must be 7 numbers"),
+    ],
+)
+def test_bad_execution_values_are_one_line_config_errors(override, needle):
+    with pytest.raises(ConfigError) as info:
+        study_from_config(_compose("+experiment=smoke", override))
+    assert needle in _one_line_error(info.value)
+
+
+def test_an_unknown_execution_key_is_a_hydra_error_naming_it():
+    with pytest.raises(HydraException, match="place_eror_m"):
+        _compose("execute.place_eror_m=0.03")
 
 
 @pytest.mark.parametrize("option", ["rrt", "rrtstar"])

@@ -127,6 +127,40 @@ def test_straight_line_fast_path() -> None:
     assert result.n_checks == len(result.path)  # endpoints once, interior rows once, no planning
 
 
+def slit_world(q: np.ndarray) -> bool:
+    """2-D: a wall 0.004 thick at x = 0.52, open above y = 2.5: thinner than the rows' 0.05 steps."""
+    return bool(not (0.518 <= q[0] <= 0.522 and q[1] < 2.5))
+
+
+def test_the_path_is_checked_at_the_samples_densify_path_gives() -> None:
+    """A row every 0.05 steps over the thin wall; with samples every 1e-3 the straight line is refused,
+    and the planned path, linear between its rows, misses the wall at every sample."""
+    start, goal = np.array([0.0, 0.0]), np.array([1.0, 0.0])
+    line = densify(np.stack([start, goal]), 0.05)
+    assert all(slit_world(q) for q in line)  # the rows step over the wall
+    coarse = plan(slit_world, start, goal, B2, validate_step_rad=0.05)
+    assert coarse.success and len(coarse.path) == len(line)  # the fast path takes the line
+
+    calls: list[int] = []
+
+    def fine(P: np.ndarray) -> np.ndarray:
+        calls.append(len(P))
+        return densify(P, 1e-3)
+
+    # OMPL's own motion checks step over the wall at its default resolution: the path it finds
+    # then fails the fine validation and is refused.
+    refused = plan(slit_world, start, goal, B2, validate_step_rad=0.05, densify_path=fine, seed=2)
+    assert not refused.success and refused.reason == "invalid_path"
+    res = plan(
+        slit_world, start, goal, B2, validate_step_rad=0.05, densify_path=fine, seed=2, resolution=2e-4
+    )
+    assert calls
+    assert res.success, res.reason
+    assert np.abs(np.diff(res.path, axis=0)).max() <= 0.05 + 1e-12  # rows as validate_step_rad says
+    assert all(slit_world(q) for q in densify(res.path, 1e-4))  # the wall is nowhere on the way
+    assert res.path[:, 1].max() > 2.5  # around the end of the wall
+
+
 def test_result_path_is_read_only() -> None:
     result = plan(disc_world, Q2_START, Q2_GOAL, B2)
     with pytest.raises(ValueError):

@@ -1,7 +1,9 @@
 """Tests of the task planner: a fixed easy pick-and-place, a pour, failure reasons, bad input.
 
 Real MuJoCo world and OMPL; every planned path is re-checked densely here, with the world in the
-state of each segment (object at the start, held, or standing at the goal).
+state of each segment (object at the start, held, or standing at the goal); straight segments are
+checked to be straight in Cartesian space, a poured object's transport to keep it upright, and the
+validation to find a 1 mm penetration between two samples of a path.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ import itertools
 import subprocess
 import sys
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -19,11 +22,14 @@ from graspbench.experiment.key import TrialKey
 from graspbench.experiment.trial import StudySettings, bench, draw_instance
 from graspbench.metric_arm import arm_metric, first_feasible_pose
 from graspbench.planning import pipeline
+from graspbench.planning.cartesian import polyline_distance
 from graspbench.planning.config import PlannerConfig
 from graspbench.planning.ompl import PLANNERS, densify, plan
 from graspbench.planning.pipeline import Outcome, Segment, hand_path_length, home_configuration
 from graspbench.robot.ik_srs import psi_grid
+from graspbench.robot.motion_bound import MotionBound
 from graspbench.tasks.pick_place import goal_pose_options, referential_yaw
+from graspbench.tasks.pour import PourGeometry
 from graspbench.vocabulary import FAILURE
 
 # A budget no OMPL call here comes near (they need ~0.3 s): results do not depend on the load of
@@ -31,8 +37,9 @@ from graspbench.vocabulary import FAILURE
 SETTINGS = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
 PP_KEY = TrialKey("pick_place", "on_table", "pringles", None, 0, 0)
 POUR_KEY = TrialKey("pour", "pour", "pringles", "red_bowl", 0, 0)
-CHECK_STEP = 0.005  # [rad], finer than the planner's own validation step
+CHECK_STEP = 0.005  # [rad], finer than the rows of the planner's paths
 SEED = 1234
+STRAIGHT = ("approach", "lift", "place", "retreat")
 
 
 @pytest.fixture(scope="module")
@@ -104,6 +111,24 @@ def _continuous(outcome: Outcome, q_home: np.ndarray, step: float) -> None:
     assert np.max(np.abs(np.diff(P, axis=0))) <= step + 1e-12
 
 
+def _straight(arm, outcome: Outcome, names: tuple[str, ...]) -> None:  # type: ignore[no-untyped-def]
+    """The grasp point of every straight segment stays within straight_tolerance_m of the line between
+    its ends (on the path densified to 1 mm of Cartesian motion), and no joint jumps."""
+    cfg = SETTINGS.planner
+    bound = MotionBound(arm.model)
+    for s in outcome.segments:
+        if s.name not in names:
+            continue
+        assert not s.planned
+        p = arm.fk_analytic(bound.densify_cartesian(s.path, 1e-3))[:, :3, 3]
+        off = polyline_distance(p, p[[0, -1]])
+        assert off.max() <= cfg.straight_tolerance_m, f"{s.name} strays {off.max() * 1e3:.1f} mm"
+        # No IK-branch change: the joints move about as much as the hand needs (a flip turns a wrist
+        # joint by ~π over a step of a few millimetres).
+        steps = np.max(np.abs(np.diff(s.path, axis=0)), axis=1).sum()
+        assert steps <= 40.0 * np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)) + 0.1, s.name
+
+
 # ---------------------------------------------------------------------------- an easy pick-and-place
 def test_easy_pick_place_succeeds_with_a_valid_path(easy) -> None:  # type: ignore[no-untyped-def]
     arm, b, T_s, T_g, g, start = easy
@@ -114,8 +139,9 @@ def test_easy_pick_place_succeeds_with_a_valid_path(easy) -> None:  # type: igno
     assert names == ["reach", "approach", "lift", "transport", "place", "retreat", "return"]
     assert [s.held for s in out.segments] == [False, False, True, True, True, False, False]
     assert any(s.planned for s in out.segments)  # OMPL paths are among those re-checked
-    _continuous(out, b.planner.q_home, SETTINGS.planner.validate_step_rad)
+    _continuous(out, b.planner.q_home, SETTINGS.planner.path_step_rad)
     _recheck(arm, b, out, g, T_s, T_g, pour=False)
+    _straight(arm, out, STRAIGHT)
     # The hand is at the grasp when it closes and at the placed grasp when it opens.
     seg = {s.name: s for s in out.segments}
     np.testing.assert_allclose(arm.fk(seg["approach"].path[-1]), T_s @ b.T_object_hand[g], atol=1e-6)
@@ -164,7 +190,9 @@ def test_the_planner_settings_reach_ompl(easy, monkeypatch: pytest.MonkeyPatch) 
         # The simplification stops on its check budget, so the path does not depend on the clock.
         assert kw["simplify_checks"] == cfg.simplify_checks
         assert kw["simplify_time_s"] == cfg.simplify_time_s
-        assert kw["validate_step_rad"] == cfg.validate_step_rad
+        assert kw["validate_step_rad"] == cfg.path_step_rad
+        # The paths are validated at the Cartesian samples: no robot point moves more than 1 mm.
+        assert kw["densify_path"] == b.planner.validation_samples
 
 
 def test_hand_path_length_of_short_paths(easy) -> None:  # type: ignore[no-untyped-def]
@@ -227,9 +255,15 @@ def test_planner_config_rejects_unknown_names_and_bad_values() -> None:
     assert "RRT" in PLANNERS
     for kw in (
         {"time_limit_s": 0.0},
-        {"validate_step_rad": -1.0},
+        {"path_step_rad": -1.0},
+        {"validate_step_m": 0.0},
+        {"straight_tolerance_m": 0.0},
+        {"resolution": 1.5},
         {"lift_height": -0.1},
         {"max_goal_configs": 0},
+        {"transport_cone_deg": 0.0},
+        {"prepour_tilt_deg": 40.0},  # beyond the transport's cone
+        {"tilt_clearance_m": -0.01},
     ):
         with pytest.raises(ConfigError):
             PlannerConfig(**kw)  # type: ignore[arg-type]
@@ -254,32 +288,172 @@ def test_every_reason_a_plan_fails_with_is_in_the_vocabulary() -> None:
 
 
 # ---------------------------------------------------------------------------- pouring
-def test_pour_pringles_into_the_red_bowl_succeeds_for_some_grasp() -> None:
+@pytest.fixture(scope="module")
+def poured():  # type: ignore[no-untyped-def]
+    """A successful pour of pringles into the red bowl: the bench, instance, grasp and outcome."""
     b = bench(SETTINGS, POUR_KEY)
-    arm = b.arm
     drawn = draw_instance(SETTINGS, POUR_KEY, b)
     assert drawn is not None
     inst, rank, _ = drawn
     assert inst.T_world_receiver is not None
     cand = np.nonzero((rank.m_a_start > 0) & (rank.goal_index >= 0))[0]
     order = cand[np.argsort(-(rank.m_a_start[cand] + rank.m_a_goal[cand]), kind="stable")]
-    for g in order[:6]:
+    reasons = []
+    for g in order[:12]:
         T_g = inst.goal_options[rank.goal_index[g]]
         b.world.set_receiver_pose(inst.T_world_receiver)
         out = _plan(b, "pour", inst.T_world_start, T_g, int(g), rank.start.solutions(g))
         if out.success:
-            break
-    else:
-        pytest.fail(f"no pour plan among grasps {order[:6].tolist()}: {out.failure_reason}")
-    assert [s.name for s in out.segments] == ["reach", "approach", "lift", "transport", "return"]
-    _continuous(out, b.planner.q_home, SETTINGS.planner.validate_step_rad)
-    _recheck(arm, b, out, int(g), inst.T_world_start, T_g, pour=True)
-    # The transport ends with the object at the pouring pose, its opening over the bowl.
-    q_pour = out.segments[3].path[-1]
-    T_obj = arm.fk(q_pour) @ spatial.inv_T(b.T_object_hand[g])
-    np.testing.assert_allclose(T_obj, T_g, atol=1e-6)
-    opening = T_obj[:3, 3] + b.world.object_model.height * T_obj[:3, 2]
-    rec = b.world.receiver_model
-    assert rec is not None
-    assert np.linalg.norm(opening[:2] - inst.T_world_receiver[:2, 3]) < rec.radius
+            return b, inst, int(g), T_g, out
+        reasons.append(out.failure_reason)
+    pytest.fail(f"no pour plan among grasps {order[:12].tolist()}: {reasons}")
+
+
+def _object_poses(b, out_path: np.ndarray, g: int) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """World poses (n, 4, 4) of the held object along a joint path."""
+    return b.arm.fk_analytic(out_path) @ spatial.inv_T(b.T_object_hand[g])
+
+
+def test_pour_pringles_into_the_red_bowl_succeeds_for_some_grasp(poured) -> None:  # type: ignore[no-untyped-def]
+    b, inst, g, T_g, out = poured
+    arm = b.arm
+    names = [s.name for s in out.segments]
+    assert names == ["reach", "approach", "lift", "transport", "tilt", "untilt", "return"]
+    _continuous(out, b.planner.q_home, SETTINGS.planner.path_step_rad)
+    _recheck(arm, b, out, g, inst.T_world_start, T_g, pour=True)
+    _straight(arm, out, ("approach", "lift"))
+    seg = {s.name: s for s in out.segments}
+    # The tilt ends at the pouring pose, its opening over the bowl; the untilt is the way back.
+    np.testing.assert_allclose(_object_poses(b, seg["tilt"].path[-1:], g)[0], T_g, atol=1e-6)
+    np.testing.assert_array_equal(seg["untilt"].path, seg["tilt"].path[::-1])
     assert out.hand_disp_m == pytest.approx(hand_path_length(arm, out.path), abs=1e-12)
+
+
+def test_the_poured_object_is_carried_upright_until_the_tilt(poured) -> None:  # type: ignore[no-untyped-def]
+    """Lift and transport keep the main axis within transport_cone_deg of the vertical at every
+    validation sample; the transport ends leaning prepour_tilt_deg; the tilt then turns it past
+    the horizontal by at least the least pouring tilt."""
+    b, _, g, _, out = poured
+    cfg = SETTINGS.planner
+    bound = MotionBound(b.arm.model)
+    seg = {s.name: s for s in out.segments}
+    for name in ("lift", "transport"):
+        T = _object_poses(b, bound.densify_cartesian(seg[name].path, 1e-3), g)
+        axis = np.rad2deg(np.arccos(np.clip(T[:, 2, 2], -1.0, 1.0)))
+        assert axis.max() <= cfg.transport_cone_deg + 1e-9, name
+    end = _object_poses(b, seg["transport"].path[-1:], g)[0]
+    assert np.rad2deg(np.arccos(end[2, 2])) == pytest.approx(cfg.prepour_tilt_deg, abs=1e-6)
+    tilted = _object_poses(b, seg["tilt"].path[-1:], g)[0]
+    assert np.rad2deg(np.arcsin(-tilted[2, 2])) >= SETTINGS.pour.min_pour_tilt_deg - 1e-9
+
+
+def test_the_tilt_turns_about_the_lip_over_the_receiver(poured) -> None:  # type: ignore[no-untyped-def]
+    """Along the tilt (densified to 1 mm of motion) the opening's lip stays within 5 mm of the
+    vertical line above its place at the pouring pose, inside the bowl's inner rim."""
+    b, inst, g, T_g, out = poured
+    geom = PourGeometry.of(b.world.object_model, b.world.receiver_model)
+    tilt = next(s for s in out.segments if s.name == "tilt")
+    T = _object_poses(b, MotionBound(b.arm.model).densify_cartesian(tilt.path, 1e-3), g)
+    k = int(np.argmin(geom.rim @ T_g[2, :3]))
+    lips = T[:, :3, :3] @ geom.rim[k] + T[:, :3, 3]
+    drift = np.linalg.norm(lips[:, :2] - lips[-1, :2], axis=1)
+    assert drift.max() <= SETTINGS.planner.straight_tolerance_m
+    c = inst.T_world_receiver[:3, 3]
+    rho = geom.receiver_inner_radius - SETTINGS.pour.rim_margin
+    assert np.linalg.norm(lips[-1, :2] - c[:2]) <= rho + 1e-9
+    assert lips[:, 2].min() >= c[2] + geom.receiver_height + SETTINGS.pour.delta - 1e-6
+
+
+def test_a_transport_that_tips_the_container_is_refused(poured) -> None:  # type: ignore[no-untyped-def]
+    """Held upright, a configuration that tips the poured object is invalid though free, OMPL refuses
+    to carry it there, and a joint-space line between two upright configurations on different IK
+    branches, which tips it on the way, fails the validation; planned instead, it stays upright."""
+    b, inst, g, _, out = poured
+    pl, arm = b.planner, b.arm
+    seg = {s.name: s for s in out.segments}
+    q_up, q_tipped = seg["transport"].path[-1], seg["tilt"].path[-1]
+    T_oh = b.T_object_hand[g]
+    b.world.set_receiver_pose(inst.T_world_receiver)
+    b.world.set_hand(b.preshapes[g])
+    try:
+        pl.hold(T_oh)
+        assert pl.is_valid(q_tipped) and pl.is_valid(q_up)
+        pl.hold(T_oh, upright=True)
+        assert pl.is_valid(q_up) and not pl.is_valid(q_tipped)
+        assert not pl.free_mask(q_tipped[None])[0]
+        res = plan(pl.is_valid, q_up, q_tipped, arm.joint_limits, seed=1, free_mask=pl.free_mask)
+        assert not res.success and res.reason == "invalid_goal"
+        # Two upright configurations of the pre-pour hand pose on different wrist branches.
+        T_hand = arm.fk(q_up)
+        Q = arm.ik(T_hand, psi_step=np.deg2rad(10.0))
+        Q = Q[pl.free_mask(Q)]
+        flip = Q[np.argmax(np.max(np.abs(Q - q_up), axis=1))]
+        line = densify(np.stack([q_up, flip]), SETTINGS.planner.path_step_rad)
+        T_line = arm.fk_analytic(line) @ spatial.inv_T(T_oh)
+        assert np.rad2deg(np.arccos(np.clip(T_line[:, 2, 2], -1, 1))).max() > 30.0  # it tips on the way
+        assert not pl.path_is_valid(line)
+        res = plan(
+            pl.is_valid, q_up, flip, arm.joint_limits, seed=3, free_mask=pl.free_mask,
+            densify_path=pl.validation_samples, max_checks=40000, time_limit_s=10.0,
+        )  # fmt: skip
+        if res.success:
+            T = arm.fk_analytic(pl.validation_samples(res.path)) @ spatial.inv_T(T_oh)
+            assert np.rad2deg(np.arccos(np.clip(T[:, 2, 2], -1, 1))).max() <= 30.0 + 1e-9
+            assert not np.array_equal(res.path, line)
+    finally:
+        pl.hold(None)
+
+
+# ---------------------------------------------------------------------------- validation
+def test_a_1mm_penetration_between_two_samples_is_found_by_the_planners_validation(easy) -> None:  # type: ignore[no-untyped-def]
+    """A small box 1 mm deep into the thumb tip's path half way between two 0.02 rad samples of a
+    joint path: the old check of every 0.02 rad misses it, the planner's validation finds it."""
+    b = easy[1]
+    w, pl = b.world, b.planner
+    q_a = np.array([0.2, 0.5, 0.0, 1.2, 0.0, 0.8, 0.0])
+    q_b = q_a + np.array([0.3, 0.3, 0.0, 0.3, 0.0, 0.0, 0.0])
+    coarse = densify(np.stack([q_a, q_b]), 0.02)
+    pl.hold(None)
+    w.hide_object()
+    assert b.checker.free_mask(coarse).all()
+    k = len(coarse) // 2
+    tip = w.model.geom("thumb_tip_collision").id
+    rho = float(w.model.geom_size[tip, 0])
+
+    def tip_state(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        b.checker.is_free(q)
+        return w.data.geom_xpos[tip].copy(), w.data.geom_xmat[tip].reshape(3, 3)[:, 2].copy()
+
+    c_k, _ = tip_state(coarse[k])
+    c_k1, _ = tip_state(coarse[k + 1])
+    c_m, finger = tip_state(0.5 * (coarse[k] + coarse[k + 1]))
+    t = (c_k1 - c_k) / np.linalg.norm(c_k1 - c_k)
+    n = finger - (finger @ t) * t
+    n /= np.linalg.norm(n)
+    frame = np.column_stack([n, t, np.cross(n, t)])
+    # A 3 mm cube hanging in the air: the fixture of an on_box world, shrunk for the test.
+    fx = bench(SETTINGS, TrialKey("pick_place", "on_box", "pringles", None, 0, 0))
+    m, box = fx.world.model, fx.world.model.geom("fixture_col0").id
+    saved = (m.geom_size[box].copy(), m.geom_pos[box].copy(), m.geom_rbound[box], m.geom_aabb[box].copy())
+    half = 0.003
+    try:
+        m.geom_size[box], m.geom_pos[box] = half, 0.0
+        m.geom_rbound[box], m.geom_aabb[box] = half * np.sqrt(3), [0, 0, 0, half, half, half]
+        fx.world.version += 1
+        fx.planner.hold(None)
+        fx.world.hide_object()
+        fx.world.set_hand(w.q_hand)
+        fx.world.set_fixture_pose(spatial.make_T(frame, c_m + (rho - 1e-3 + half) * n))
+        fx_checker = fx.checker
+        assert fx_checker.free_mask(coarse).all()  # missed at 0.02 rad
+        assert not fx_checker.is_free(0.5 * (coarse[k] + coarse[k + 1]))  # it is there, 1 mm deep
+        depth = -mujoco.mj_geomDistance(m, fx.world.data, tip, box, 0.1, None)
+        assert depth == pytest.approx(1e-3, abs=2e-5)
+        assert not fx.planner.path_is_valid(coarse)  # found by the planner's validation
+        samples = fx.planner.validation_samples(coarse)
+        bound = MotionBound(fx.world.model)
+        assert np.all(bound.max_displacement(samples[:-1], samples[1:]) <= 1e-3 + 1e-12)
+    finally:
+        m.geom_size[box], m.geom_pos[box], m.geom_rbound[box], m.geom_aabb[box] = saved
+        fx.world.version += 1
+        fx.world.set_fixture_pose(None)

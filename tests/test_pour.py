@@ -8,7 +8,16 @@ import pytest
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.spatial import rot_z
 from graspbench.tasks.conditions import role_object
-from graspbench.tasks.pour import RECEIVER_CLEARANCE, PourConfig, pour_poses, pour_radius, sample_pour
+from graspbench.tasks.pour import (
+    RECEIVER_CLEARANCE,
+    PourConfig,
+    PourGeometry,
+    clearance_deficit,
+    pour_poses,
+    pour_radius,
+    sample_pour,
+    tilt_path,
+)
 from graspbench.tasks.sampling import SamplingRegion
 from graspbench.world.catalog import load_object, objects_with_role
 from graspbench.world.scene import SceneConfig
@@ -18,13 +27,23 @@ PAPER_RECEIVERS = ("red_cup", "red_plate", "red_bowl")
 
 UP = np.array([0.0, 0.0, 1.0])
 TILTS = np.deg2rad([0.0, 10.0, 15.0, 30.0])
+CYLINDERS = PourGeometry.cylinders(0.08, 0.07, 0.037, 0.25)  # a can poured into a wide cup
 
 
-def _poses(
-    n: int = 12, tilts: np.ndarray = TILTS, c=(0.6, -0.2, 0.722), R=(0.08, 0.07), P=(0.037, 0.25), delta=0.03
-):  # type: ignore[no-untyped-def]
-    T, th, ti = pour_poses(c, R[0], R[1], P[0], P[1], n, tilts, delta)
+def _poses(n: int = 12, tilts: np.ndarray = TILTS, c=(0.6, -0.2, 0.722), g=CYLINDERS, delta=0.03):  # type: ignore[no-untyped-def]
+    T, th, ti = pour_poses(c, g, n, tilts, delta)
     return np.asarray(c, dtype=float), T, th, ti
+
+
+def _rim_world(g: PourGeometry, T: np.ndarray) -> np.ndarray:
+    """(n, K, 3) world points of the opening's rim at poses T (n, 4, 4)."""
+    return np.einsum("nij,kj->nki", T[:, :3, :3], g.rim) + T[:, None, :3, 3]
+
+
+def _lip(g: PourGeometry, T: np.ndarray) -> np.ndarray:
+    """(n, 3) lowest point of the opening's rim at poses T."""
+    rim = _rim_world(g, T)
+    return rim[np.arange(len(T)), np.argmin(rim[..., 2], axis=1)]
 
 
 def test_pour_radius_is_half_the_receiver_plus_the_poured_radius() -> None:
@@ -53,15 +72,17 @@ def test_main_axis_points_at_the_receiver_tilted_down_by_the_tilt() -> None:
     z = T[:, :3, 2]
     # Tilt: the main axis is α below the horizontal.
     np.testing.assert_allclose(z @ UP, -np.sin(ti), atol=1e-12)
-    # Horizontally the main axis points from the opening towards the receiver's axis.
-    opening = T[:, :3, 3] + 0.25 * z
-    to_axis = (c - opening)[:, :2]
-    to_axis /= np.linalg.norm(to_axis, axis=1, keepdims=True)
-    z_h = z[:, :2] / np.linalg.norm(z[:, :2], axis=1, keepdims=True)
-    np.testing.assert_allclose(z_h, to_axis, atol=1e-12)
-    # At θ: the opening lies on the ray of angle θ from the receiver's axis.
+    # Horizontally the main axis points from the opening towards the receiver's axis, along the
+    # ray of θ.
     radial = np.stack([np.cos(th), np.sin(th)], axis=1)
+    z_h = z[:, :2] / np.linalg.norm(z[:, :2], axis=1, keepdims=True)
     np.testing.assert_allclose(-z_h, radial, atol=1e-12)
+    opening = T[:, :3, 3] + 0.25 * z
+    along = np.einsum("ij,ij->i", (opening - c)[:, :2], radial)
+    rel = (opening - c)[:, :2]
+    across = radial[:, 0] * rel[:, 1] - radial[:, 1] * rel[:, 0]
+    assert np.all(along > 0)
+    np.testing.assert_allclose(across, 0.0, atol=1e-12)
 
 
 def test_poses_are_tangent_to_the_receiver_perimeter() -> None:
@@ -74,29 +95,92 @@ def test_poses_are_tangent_to_the_receiver_perimeter() -> None:
     np.testing.assert_allclose(np.einsum("ij,ij->i", x, tangent), 0.0, atol=1e-12)
 
 
-@pytest.mark.parametrize(
-    "receiver, poured", [("red_bowl", "pringles"), ("red_cup", "white_cup"), ("red_plate", "soft_scrub")]
-)
-def test_opening_centre_at_the_documented_radius_and_height(receiver: str, poured: str) -> None:
-    rec, pou = load_object(receiver), load_object(poured)
-    c = np.array([0.55, -0.35, 0.722])
-    delta = 0.03
-    T, _, ti = pour_poses(c, rec.radius, rec.height, pou.radius, pou.height, 8, TILTS, delta)
-    z = T[:, :3, 2]
-    opening = T[:, :3, 3] + pou.height * z
-    r_m = pour_radius(rec.radius, pou.radius)
+def test_a_wide_receiver_keeps_the_papers_placement() -> None:
+    """Where the paper's pose already pours (a wide receiver), it is kept: the opening's centre at
+    r_m − P.radius·cos α from the receiver's axis, its lowest point δ over the rim."""
+    g = PourGeometry.cylinders(0.12, 0.07, 0.03, 0.2)
+    c, T, _, ti = _poses(g=g)
+    opening = T[:, :3, 3] + g.poured_height * T[:, :3, 2]
     d = np.linalg.norm((opening - c)[:, :2], axis=1)
-    np.testing.assert_allclose(d, r_m - pou.radius * np.cos(ti), atol=1e-12)
-    np.testing.assert_allclose(opening[:, 2] - c[2], rec.height + delta + pou.radius * np.cos(ti), atol=1e-12)
-    # Horizontal pour: the opening's centre half way between the receiver's axis and its rim.
-    flat = np.isclose(ti, 0.0)
-    np.testing.assert_allclose(d[flat], rec.radius / 2, atol=1e-12)
-    # The lowest point of the opening's rim is δ over the receiver's rim: nothing dips into it.
-    lowest = opening[:, 2] - pou.radius * (T[:, :3, 0] @ UP)
-    np.testing.assert_allclose(lowest - c[2], rec.height + delta, atol=1e-12)
-    # The point P.radius behind the opening's centre on the main axis is at r_m when P is horizontal.
-    behind = opening - pou.radius * z
-    np.testing.assert_allclose(np.linalg.norm((behind - c)[flat, :2], axis=1), r_m, atol=1e-12)
+    np.testing.assert_allclose(d, pour_radius(0.12, 0.03) - 0.03 * np.cos(ti), atol=1e-12)
+    np.testing.assert_allclose(_lip(g, T)[:, 2] - c[2], 0.07 + 0.03, atol=1e-12)
+
+
+PAIRS = [(p, r) for p in (*PAPER_POURED, "mustard") for r in PAPER_RECEIVERS]
+
+
+@pytest.mark.parametrize("poured, receiver", PAIRS)
+def test_every_candidate_pours_into_the_receiver(poured: str, receiver: str) -> None:
+    """The lip is inside the inner rim less the margin and δ over the rim; the whole rim of the
+    opening is inside too when it fits; the tilt is past the least pouring tilt; nothing of the
+    poured object dips into the receiver or the table."""
+    cfg = PourConfig()
+    g = PourGeometry.of(load_object(poured), load_object(receiver))
+    c = np.array([0.55, -0.35, 0.722])
+    T, _, ti = pour_poses(c, g, cfg.n_guesses, cfg.tilts, cfg.delta, cfg.rolls, cfg.rim_margin, cfg.clearance)
+    assert T.shape[0] == cfg.n_guesses * len(cfg.tilts_deg) * len(cfg.rolls_deg)
+    rho = g.receiver_inner_radius - cfg.rim_margin
+    lip = _lip(g, T)
+    assert np.all(np.linalg.norm((lip - c)[:, :2], axis=1) <= rho + 1e-9)
+    assert np.all(lip[:, 2] - c[2] >= g.receiver_height + cfg.delta - 1e-9)
+    rim_r = np.linalg.norm((_rim_world(g, T) - c)[..., :2], axis=2).max(axis=1)
+    if g.rim[:, 0].max() <= rho:  # the opening fits inside the circle
+        assert np.all(rim_r <= rho + 1e-9)
+    # The axis at least min_pour_tilt_deg below the horizontal: 110° or more from vertical.
+    tilt = np.rad2deg(np.arcsin(-T[:, 2, 2]))
+    assert np.all(tilt >= cfg.min_pour_tilt_deg - 1e-9) and np.all(tilt <= 30 + 1e-9)
+    np.testing.assert_allclose(tilt, np.rad2deg(ti), atol=1e-9)
+    W = g.outline @ T[:, :3, :3].transpose(0, 2, 1) + T[:, None, :3, 3]
+    assert np.all(clearance_deficit(W, c, g, cfg.clearance) <= 1e-12)
+
+
+def test_the_old_guesses_spilled_where_the_new_ones_pour() -> None:
+    """The paper's placement puts the lip of a pringles can outside a cup's inner rim at −30°
+    (and at 0° the axis is level: nothing runs out); the moved guess pours."""
+    g = PourGeometry.of(load_object("pringles"), load_object("red_cup"))
+    c = np.zeros(3)
+    a = np.deg2rad(30.0)
+    r_o = g.rim[:, 0].max()
+    r_m = pour_radius(g.receiver_radius, g.poured_radius)
+    paper_lip = r_m - g.poured_radius * np.cos(a) + r_o * np.sin(a)
+    assert paper_lip > g.receiver_inner_radius
+    T, _, _ = pour_poses(c, g, 4, [a])
+    assert np.all(np.linalg.norm(_lip(g, T)[:, :2], axis=1) < g.receiver_inner_radius - 0.01 + 1e-9)
+
+
+@pytest.mark.parametrize("poured, receiver", [("pringles", "red_plate"), ("soft_scrub", "red_cup"),
+                                              ("white_cup", "red_bowl")])  # fmt: skip
+def test_the_tilt_turns_about_the_lip_from_upright_and_keeps_clear(poured: str, receiver: str) -> None:
+    """The tilt path starts upright (or leaning by start_tilt_deg) and ends at the pouring pose; the
+    lip stays over its place at the pouring pose and is the lowest point of the opening past the
+    vertical; every pose keeps the clearances; no step turns or moves too far."""
+    cfg = PourConfig()
+    g = PourGeometry.of(load_object(poured), load_object(receiver))
+    c = np.array([0.6, -0.3, 0.722])
+    T, _, _ = pour_poses(c, g, 8, cfg.tilts, cfg.delta, cfg.rolls, cfg.rim_margin, cfg.clearance)
+    for T_pour in T[::5]:
+        for start in (0.0, 25.0):
+            path = tilt_path(T_pour, g, c, cfg.clearance, 0.005, 1.0, start)
+            np.testing.assert_array_equal(path[-1], T_pour)
+            assert np.rad2deg(np.arccos(min(path[0, 2, 2], 1.0))) == pytest.approx(start, abs=1e-5)
+            lip = _lip(g, T_pour[None])[0]
+            k = int(np.argmin(np.linalg.norm(g.rim @ T_pour[:3, :3].T + T_pour[:3, 3] - lip, axis=1)))
+            lips = path[:, :3, :3] @ g.rim[k] + path[:, :3, 3]
+            np.testing.assert_allclose(lips[:, :2], np.broadcast_to(lip[:2], (len(path), 2)), atol=1e-12)
+            assert np.all(np.diff(lips[:, 2]) <= 1e-12)  # straight down
+            tilted = path[:, 2, 2] < 1 - 1e-9
+            np.testing.assert_allclose(_lip(g, path[tilted])[:, 2], lips[tilted, 2], atol=1e-9)
+            W = g.outline @ path[:, :3, :3].transpose(0, 2, 1) + path[:, None, :3, 3]
+            assert np.all(clearance_deficit(W, c, g, cfg.clearance) <= 1e-12)
+            cos_turn = (np.einsum("nij,nij->n", path[:-1, :3, :3], path[1:, :3, :3]) - 1) / 2
+            turn = np.arccos(np.clip(cos_turn, -1, 1))
+            assert np.all(np.rad2deg(turn) <= 1.0 + 1e-6)
+            assert np.all(np.abs(np.diff(lips[:, 2])) <= 0.005 + 1e-9)
+
+
+def test_an_upright_pouring_pose_needs_no_tilt() -> None:
+    T = np.eye(4)
+    np.testing.assert_array_equal(tilt_path(T, CYLINDERS, np.zeros(3)), T[None])
 
 
 def test_one_guess_and_a_single_tilt() -> None:
@@ -117,16 +201,25 @@ def test_bad_number_of_guesses_is_refused(n: float) -> None:
         _poses(n=n)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize(
-    "bad", [{"R": (0.0, 0.07)}, {"R": (0.08, -1.0)}, {"P": (0.03, np.inf)}, {"delta": -0.01}]
-)
-def test_bad_sizes_are_refused(bad: dict) -> None:
+@pytest.mark.parametrize("bad", [(0.0, 0.07, 0.03, 0.2), (0.08, -1.0, 0.03, 0.2), (0.08, 0.07, 0.03, np.inf)])
+def test_bad_sizes_are_refused(bad: tuple[float, float, float, float]) -> None:
     with pytest.raises(ConfigError):
-        _poses(**bad)
+        PourGeometry.cylinders(*bad)
+
+
+def test_bad_margins_are_refused() -> None:
+    with pytest.raises(ConfigError, match="delta"):
+        _poses(delta=-0.01)
+    with pytest.raises(ConfigError, match="leaves no room"):
+        pour_poses(np.zeros(3), CYLINDERS, 4, rim_margin=0.08)
+    with pytest.raises(ConfigError, match="rolls"):
+        pour_poses(np.zeros(3), CYLINDERS, 4, rolls=[])
 
 
 def test_config_defaults_and_tilts_in_radians() -> None:
     cfg = PourConfig()
+    assert min(cfg.tilts_deg) >= cfg.min_pour_tilt_deg > 0  # every default pose pours
+    assert PourConfig(tilts_deg=(0.0, 15.0, 30.0), min_pour_tilt_deg=0.0).tilts_deg[0] == 0.0  # the paper's
     np.testing.assert_allclose(cfg.tilts, np.deg2rad(cfg.tilts_deg))
     np.testing.assert_allclose(cfg.rolls, np.deg2rad(cfg.rolls_deg))
 
@@ -165,8 +258,8 @@ def test_sample_pour_places_the_receiver_apart_and_orders_the_guesses_by_reach()
         assert np.linalg.norm(p_r[:2] - p_s[:2]) >= sep
         assert sc.on_table(p_r[:2], cfg.region.edge_margin + receiver.radius)
         expected, _, _ = pour_poses(
-            p_r, receiver.radius, receiver.height, poured.radius, poured.height, cfg.n_guesses,
-            cfg.tilts, cfg.delta, cfg.rolls,
+            p_r, PourGeometry.of(poured, receiver), cfg.n_guesses, cfg.tilts, cfg.delta, cfg.rolls,
+            cfg.rim_margin, cfg.clearance,
         )  # fmt: skip
         assert inst.goal_options.shape == expected.shape
         d = np.linalg.norm(inst.goal_options[:, :3, 3] - shoulder, axis=1)
@@ -182,10 +275,15 @@ def test_sample_pour_places_the_receiver_apart_and_orders_the_guesses_by_reach()
     [
         {"n_guesses": 0},
         {"n_guesses": 3.5},
-        {"tilts_deg": (0.0, 45.0)},
+        {"tilts_deg": (20.0, 45.0)},
         {"tilts_deg": (-5.0,)},
         {"tilts_deg": ()},
+        {"tilts_deg": (10.0, 30.0)},  # below the least pouring tilt
+        {"min_pour_tilt_deg": 35.0},
+        {"min_pour_tilt_deg": -1.0},
         {"delta": -0.01},
+        {"rim_margin": -0.01},
+        {"clearance": np.nan},
         {"region": (0.35, 0.80)},
     ],
 )
@@ -199,8 +297,8 @@ def test_config_rejects_bad_values(kw: dict) -> None:
 def test_rolls_turn_the_object_about_its_own_axis_only() -> None:
     """Each roll keeps the main axis, the frame origin and the opening; the frame turns about z."""
     rolls = np.deg2rad([0.0, 90.0, 180.0, 270.0])
-    base, th0, ti0 = pour_poses([0.5, -0.2, 0.72], 0.045, 0.08, 0.0375, 0.25, 8)
-    T, th, ti = pour_poses([0.5, -0.2, 0.72], 0.045, 0.08, 0.0375, 0.25, 8, rolls=rolls)
+    base, th0, ti0 = pour_poses([0.5, -0.2, 0.72], CYLINDERS, 8)
+    T, th, ti = pour_poses([0.5, -0.2, 0.72], CYLINDERS, 8, rolls=rolls)
     assert T.shape == (base.shape[0] * 4, 4, 4)
     np.testing.assert_array_equal(th, np.repeat(th0, 4))
     np.testing.assert_array_equal(ti, np.repeat(ti0, 4))

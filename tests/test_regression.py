@@ -1,4 +1,5 @@
-"""CI regression check: the success counts of a fixed-seed study equal the committed baseline exactly.
+"""CI regression check: the planned and executed success counts of a fixed-seed study equal the committed
+baseline exactly (the conditions of ``EXECUTED_CONDITIONS`` are executed in physics, explicitly).
 
 The pipeline is deterministic (see :mod:`graspbench.experiment.regression`), so any difference from
 ``results/baseline/regression.csv`` is a change of behaviour: a bug to fix, or an intended change
@@ -16,6 +17,7 @@ from graspbench.experiment.regression import (
     BASELINE_PATH,
     CONDITIONS,
     COUNT_COLUMNS,
+    EXECUTED_CONDITIONS,
     N_TRIALS,
     count_differences,
     error_messages,
@@ -34,7 +36,7 @@ def _baseline() -> pd.DataFrame:
 
 @pytest.fixture(scope="module")
 def records() -> pd.DataFrame:
-    return regression_records(workers=2)
+    return regression_records(workers=2, execute=True)
 
 
 def test_baseline_covers_the_study() -> None:
@@ -42,10 +44,25 @@ def test_baseline_covers_the_study() -> None:
     assert tuple(base.columns) == COUNT_COLUMNS
     assert len(base) == len(CONDITIONS) * len(SELECTIONS)
     assert set(base["n"]) == {N_TRIALS}
+    executed = {(t, o, r or "") for t, _, o, r in EXECUTED_CONDITIONS}
+    for row in base.to_dict("records"):
+        in_physics = (row["task"], row["object"], row["receiver"]) in executed
+        assert (row["exec_successes"] != "") == in_physics, row
+        if in_physics:
+            assert 0 <= int(row["exec_successes"]) <= int(row["successes"])
 
 
 def test_no_trial_raised(records: pd.DataFrame) -> None:
     assert not error_messages(records), f"trials raised: {error_messages(records)}"
+
+
+def test_the_executed_conditions_were_executed(records: pd.DataFrame) -> None:
+    executed = {(t, v, o, r) for t, v, o, r in EXECUTED_CONDITIONS}
+    for (task, variant, obj, receiver), g in records.groupby(
+        ["task", "variant", "object", "receiver"], dropna=False
+    ):
+        in_physics = (task, variant, obj, None if pd.isna(receiver) else receiver) in executed
+        assert g["exec_success"].notna().all() == in_physics and g["exec_success"].isna().all() != in_physics
 
 
 def test_success_counts_equal_the_baseline(records: pd.DataFrame) -> None:
@@ -66,3 +83,20 @@ def test_the_check_fails_on_a_single_lost_success() -> None:
     assert f"{successes[i]}/{N_TRIALS} successes, baseline {successes[i] + 1}/{N_TRIALS}" in differences[0]
     assert count_differences(base, base) == []
     assert count_differences(base.iloc[1:], base)[0].endswith("not run")
+
+
+def test_the_check_fails_on_a_single_lost_executed_success() -> None:
+    base = _baseline()
+    executed = base[base["exec_successes"] != ""]
+    assert not executed.empty
+    i = int(executed.index[0])
+    k = int(base.loc[i, "exec_successes"])
+    changed = base.copy()
+    changed.loc[i, "exec_successes"] = str(k + 1)
+    differences = count_differences(changed, base)
+    assert differences == [
+        f"{base.loc[i, 'task']}/{base.loc[i, 'object']}/-/{base.loc[i, 'selection']} executed: "
+        f"{k + 1}/{N_TRIALS} successes, baseline {k}/{N_TRIALS}"
+    ]
+    changed.loc[i, "exec_successes"] = ""
+    assert count_differences(changed, base)[0].endswith(f"executed: not executed, baseline {k}/{N_TRIALS}")

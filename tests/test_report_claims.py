@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
-from report_data import hand_records, study
+from report_data import executed, hand_records, study
 
+from graspbench.errors import ConfigError
 from graspbench.report.claims import Claim, claims, claims_markdown
 
 
@@ -59,3 +60,16 @@ def test_claims_too_few_pairs_are_undecided(hand: pd.DataFrame) -> None:
     assert all(c.supported is None for c in out)
     md = claims_markdown(out)
     assert md.count("NOT ENOUGH DATA") == 9
+
+
+def test_claims_are_retested_on_executed_success() -> None:
+    """Planned, avg beats start (30 vs 15 of 30 per object); executed, 25 of avg's 30 slip: start wins."""
+    df = executed(study(), {"avg": set(range(25))})
+    planned = {c.key: c.supported for c in claims(df)}
+    on_exec = claims(df, verdict="executed")
+    assert all(c.verdict == "executed" for c in on_exec) and all(c.verdict == "planned" for c in claims(df))
+    assert planned["C1"] is True and on_exec[0].supported is False
+    assert "avg 16.7%" in on_exec[0].evidence and "start 50.0%" in on_exec[0].evidence
+    assert {c.key: c.supported for c in on_exec}["C9"] is not None  # means over executed successes
+    with pytest.raises(ConfigError, match="no executed verdict"):
+        claims(study(), verdict="executed")

@@ -152,8 +152,8 @@ def test_records_without_a_required_column(
 ) -> None:
     run = tmp_path / "run"
     run.mkdir()
-    frame.drop(columns=["success"]).to_parquet(run / "records.parquet")
-    _fails([str(run), "--out", str(tmp_path / "out")], "lack columns ['success']", capsys)
+    frame.drop(columns=["plan_success"]).to_parquet(run / "records.parquet")
+    _fails([str(run), "--out", str(tmp_path / "out")], "lack columns ['plan_success']", capsys)
     assert not (tmp_path / "out").exists()
 
 

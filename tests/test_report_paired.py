@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
-from report_data import hand_records
+from report_data import executed, hand_records
 
 from graspbench.errors import ConfigError
 from graspbench.report.paired import paired_tests, paired_tests_report
@@ -44,3 +44,19 @@ def test_report_appends_the_pooled_rows(hand: pd.DataFrame) -> None:
 def test_bad_grouping_names_the_keys(hand: pd.DataFrame) -> None:
     with pytest.raises(ConfigError, match="valid keys are: task, variant, object, receiver"):
         paired_tests(hand, by=("trial",))
+
+
+def test_paired_tests_on_executed_success(hand: pd.DataFrame) -> None:
+    ex = executed(hand, {"avg": {0, 1}, "goal": {0}})
+    on_exec = paired_tests(ex, verdict="executed").set_index(["a", "b"])
+    assert (on_exec.loc[("avg", "goal"), "a_successes"], on_exec.loc[("avg", "goal"), "b_successes"]) == (
+        7,
+        7,
+    )
+    assert paired_tests(ex).set_index(["a", "b"]).loc[("avg", "goal"), "a_successes"] == 9
+    report = paired_tests_report(ex)
+    assert report.columns[0] == "verdict"
+    assert list(dict.fromkeys(report["verdict"])) == ["planned", "executed"]
+    assert "verdict" not in paired_tests_report(hand).columns  # records without execution: as before
+    with pytest.raises(ConfigError, match="no executed verdict"):
+        paired_tests(hand, verdict="executed")

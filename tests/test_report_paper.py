@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from report_data import hand_records, row
+from report_data import executed, hand_records, legacy, row
 
 from graspbench.errors import AssetError, ConfigError
 from graspbench.report.formats import to_latex, to_long, to_markdown
@@ -15,9 +15,11 @@ from graspbench.report.paper import (
     load_paper_tables,
     paper_tables,
     table_all,
+    table_exec_failures,
     table_I,
     table_II,
     table_pour,
+    table_survival,
 )
 from graspbench.report.records import summary
 
@@ -165,3 +167,69 @@ def test_table_all_lists_every_selection(hand: pd.DataFrame) -> None:
     t = table_all(pd.concat([hand, extra], ignore_index=True))
     assert list(t.cells.columns) == ["Start", "Goal", "Avg", "Random"]
     assert t.cells.iloc[0]["Random"] == "50% [24\u201376] 5/10"
+
+
+# ------------------------------------------------------------------------------ the executed verdict
+FAILS = {
+    "avg": {0, 1},
+    "goal": {0},
+}  # planned avg 9/10 -> executed 7/10, goal 8/10 -> 7/10, start 3/10 -> 3/10
+
+
+def test_executed_success_stands_beside_planned_and_the_paper(
+    hand: pd.DataFrame, paper: pd.DataFrame
+) -> None:
+    t = table_I(executed(hand, FAILS), paper)
+    cell = t.cells.loc["Master Chef", ("Success", "Avg")]
+    assert cell == "planned 90% [60\u201398]; executed 70% [40\u201389] (paper 96%)"
+    assert t.cells.loc["Master Chef", ("Hand Disp.(m)", "Goal")] == "2.35 (2.62)"  # over planned successes
+    assert "executed (the plan run in MuJoCo physics" in t.caption
+    long = to_long([t])
+    hit = long[(long["selection"] == "avg") & (long["metric"] == "exec_success")].iloc[0]
+    assert (hit["ours"], hit["ours_successes"], hit["ours_n"], hit["paper"]) == (0.7, 7, 10, 0.96)
+    assert list(long[long["selection"] == "avg"]["metric"]) == [
+        "success", "exec_success", "hand_disp_m", "plan_time_s"
+    ]  # fmt: skip
+    best = table_II(executed(hand, FAILS), paper).cells.loc[("Master Chef", "best (avg)"), "Success"]
+    assert best.startswith("planned 90%") and "; executed 70%" in best
+    s1 = table_all(executed(hand, FAILS)).cells.iloc[0]["Avg"]
+    assert s1 == "planned 90% [60\u201398] 9/10; executed 70% [40\u201389] 7/10"
+
+
+def test_pour_tables_count_both_verdicts(paper: pd.DataFrame) -> None:
+    rows = [
+        row(task="pour", variant="pour", object="white_cup", receiver="red_cup", trial=i, selection="start",
+            success=i < 9)
+        for i in range(10)
+    ]  # fmt: skip
+    t = table_pour(executed(pd.DataFrame(rows), {"start": {0, 1, 2}}, "exec_spill"), paper, "red_cup")
+    assert t.cells.loc["White cup", ("Success", "Start")] == "planned 9/10; executed 6/10 (paper 250/250)"
+
+
+def test_survival_and_causes_of_execution_failure(hand: pd.DataFrame) -> None:
+    ex = executed(hand, FAILS)
+    e1 = table_survival(ex)
+    assert list(e1.cells.columns) == ["Start", "Goal", "Avg"]
+    assert list(e1.cells.index) == [
+        ("pick_place", "on_table", "Master Chef", "\u2014"), ("pick_place", "all", "all", "all")
+    ]  # fmt: skip
+    assert list(e1.cells.iloc[0]) == ["3/3 (100%)", "7/8 (88%)", "7/9 (78%)"]
+    assert list(e1.cells.iloc[1]) == list(e1.cells.iloc[0])  # one condition: the pooled row is the same
+    e2 = table_exec_failures(ex)
+    assert list(e2.cells.index) == [("pick_place", "exec_slip")]
+    assert list(e2.cells.columns) == ["Start", "Goal", "Avg", "All"]
+    assert list(e2.cells.iloc[0]) == ["0 (0%)", "1 (12%)", "2 (22%)", "3 (15%)"]
+    assert table_exec_failures(executed(hand, {})).empty  # nothing failed in execution
+    assert table_survival(hand).empty and table_exec_failures(hand).empty  # no executed verdict
+    keys = [t.key for t in paper_tables(ex, load_paper_tables())]
+    assert keys == ["I", "II", "III", "IV", "V", "S1", "E1", "E2"]
+    for t in (e1, e2):
+        assert to_markdown(t).startswith(f"**Table {t.key}.**") and r"\bottomrule" in to_latex(t)
+
+
+def test_records_without_execution_give_todays_tables(hand: pd.DataFrame, paper: pd.DataFrame) -> None:
+    today = paper_tables(hand, paper)
+    assert [t.key for t in today] == ["I", "II", "III", "IV", "V", "S1"]
+    for a, b in zip(today, paper_tables(legacy(hand), paper), strict=True):
+        assert to_markdown(a) == to_markdown(b) and "executed" not in to_markdown(a)
+        pd.testing.assert_frame_equal(a.long, b.long)

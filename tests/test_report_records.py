@@ -5,11 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from report_data import hand_records, row
+from report_data import executed, hand_records, legacy, row
 
 from graspbench.errors import ConfigError
 from graspbench.report.names import display_name, group_sort_key, ordered
-from graspbench.report.records import Records, prepare_records, summary
+from graspbench.report.records import (
+    EXEC_SUMMARY_COLUMNS,
+    SUMMARY_COLUMNS,
+    Records,
+    prepare_records,
+    summary,
+)
 
 
 @pytest.fixture(scope="module")
@@ -38,8 +44,8 @@ def test_summary_rates_wilson_and_means_over_successes(hand: pd.DataFrame) -> No
 
 
 def test_summary_missing_column_is_one_line_error(hand: pd.DataFrame) -> None:
-    with pytest.raises(ConfigError, match=r"lack columns \['success'\]"):
-        summary(hand.drop(columns=["success"]))
+    with pytest.raises(ConfigError, match=r"lack columns \['plan_success'\]"):
+        summary(hand.drop(columns=["plan_success"]))
 
 
 def test_prepare_normalizes_once_and_keeps_the_last_duplicate(hand: pd.DataFrame) -> None:
@@ -48,14 +54,14 @@ def test_prepare_normalizes_once_and_keeps_the_last_duplicate(hand: pd.DataFrame
     assert isinstance(rec, Records) and prepare_records(rec) is rec
     assert len(rec) == len(hand)  # the duplicated (trial 0, start) row replaced the first one
     hit = rec.frame[(rec.frame["trial"] == 0) & (rec.frame["selection"] == "start")]
-    assert not bool(hit["success"].iloc[0])
-    assert rec.frame["receiver"].eq("").all() and rec.frame["success"].dtype == bool
+    assert not bool(hit["plan_success"].iloc[0])
+    assert rec.frame["receiver"].eq("").all() and rec.frame["plan_success"].dtype == bool
     assert rec.summary is rec.summary  # computed once
 
 
 def test_prepare_accepts_the_stores_nullable_dtypes(hand: pd.DataFrame) -> None:
     typed = hand.astype({"task": "string", "receiver": "string", "failure_reason": "string"})
-    typed.loc[typed["success"], "failure_reason"] = pd.NA
+    typed.loc[typed["plan_success"], "failure_reason"] = pd.NA
     rec = prepare_records(typed)
     assert all(isinstance(v, str) for v in rec.frame["failure_reason"])
     pd.testing.assert_frame_equal(rec.summary, summary(hand))
@@ -88,3 +94,41 @@ def test_names_and_the_papers_order() -> None:
         ("pick_place", "on_table", "master_chef_can", ""),
     ]
     assert sorted(keys, key=group_sort_key) == [keys[4], keys[3], keys[2], keys[1], keys[0]]
+
+
+# ------------------------------------------------------------------------------ the executed verdict
+def test_executed_records_summarize_both_verdicts(hand: pd.DataFrame) -> None:
+    rec = prepare_records(executed(hand, {"avg": {0, 1}, "goal": {0}}))
+    assert rec.executed and rec.verdicts == ("planned", "executed")
+    summ = rec.summary
+    assert tuple(summ.columns) == (*SUMMARY_COLUMNS, *EXEC_SUMMARY_COLUMNS)
+    avg = summ[summ["selection"] == "avg"].iloc[0]
+    assert (avg["successes"], avg["exec_successes"]) == (9, 7)
+    assert avg["exec_success_rate"] == pytest.approx(0.7)
+    assert avg["exec_success_low"] < 0.7 < avg["exec_success_high"]
+    assert avg["exec_survival"] == pytest.approx(7 / 9)
+    assert avg["exec_failure_reasons"] == "exec_slip (2)"  # the plan's failures are not execution's
+    assert avg["exec_sim_s_mean"] == pytest.approx(20.0) and avg["exec_wall_s_mean"] == pytest.approx(0.2)
+    start = summ[summ["selection"] == "start"].iloc[0]
+    assert (start["exec_successes"], start["exec_survival"], start["exec_failure_reasons"]) == (3, 1.0, "")
+    assert rec.success("executed").dtype == bool and int(rec.success("executed").sum()) == 7 + 7 + 3
+
+
+def test_records_without_execution_keep_todays_summary(hand: pd.DataFrame) -> None:
+    missing = hand.assign(exec_success=pd.array([pd.NA] * len(hand), dtype="boolean"))
+    for frame in (hand, missing, legacy(hand)):
+        rec = prepare_records(frame)
+        assert not rec.executed and tuple(rec.summary.columns) == SUMMARY_COLUMNS
+        pd.testing.assert_frame_equal(rec.summary, summary(hand))
+    with pytest.raises(ConfigError, match="no executed verdict"):
+        prepare_records(hand).success("executed")
+    with pytest.raises(ConfigError, match="valid verdicts are: planned, executed"):
+        prepare_records(hand).success("dreamt")
+
+
+def test_an_error_row_fails_the_executed_verdict(hand: pd.DataFrame) -> None:
+    ex = executed(hand, {})
+    ex.loc[0, ["exec_success", "exec_failure_reason"]] = [pd.NA, None]  # a trial that raised
+    rec = prepare_records(ex)
+    assert rec.executed and not bool(rec.frame.loc[0, "exec_success"])
+    assert rec.frame.loc[0, "exec_failure_reason"] == ""

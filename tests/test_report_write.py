@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from report_data import study
+from report_data import executed, study
 
 import graspbench.report
 from graspbench.errors import ConfigError
@@ -63,6 +63,23 @@ def test_write_report_writes_everything(tmp_path: Path, paper: pd.DataFrame) -> 
     assert names == set(REPORT_FILES)
 
 
+def test_an_executed_study_reports_both_verdicts(tmp_path: Path, paper: pd.DataFrame) -> None:
+    df = executed(study(pour_start_rate=0.9, n=12), {"avg": {0, 1, 2}}, "exec_drop")
+    write_report(df, tmp_path / "out", paper=paper)
+    out = tmp_path / "out"
+    report = (out / "report.md").read_text()
+    planned_at, executed_at = report.index("### On planned success"), report.index("### On executed success")
+    assert planned_at < executed_at < report.index("## Tables")
+    assert report.count("**C1 — ") == 2
+    tables = (out / "tables.md").read_text()
+    assert "**Table E1.**" in tables and "**Table E2.**" in tables and "exec_drop" in tables
+    assert "planned 100% [" in tables and "; executed 75% [" in tables
+    summ = pd.read_csv(out / "summary.csv")
+    assert {"exec_successes", "exec_survival", "exec_failure_reasons"} <= set(summ.columns)
+    assert set(pd.read_csv(out / "paired_tests.csv")["verdict"]) == {"planned", "executed"}
+    assert "exec_success" in set(pd.read_csv(out / "tables_long.csv")["metric"])
+
+
 def test_records_are_prepared_once(
     tmp_path: Path, paper: pd.DataFrame, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -80,7 +97,7 @@ def test_records_are_prepared_once(
 
 def test_bad_records_create_no_folder(tmp_path: Path, paper: pd.DataFrame) -> None:
     with pytest.raises(ConfigError, match="lack columns"):
-        write_report(study(n=2).drop(columns=["success"]), tmp_path / "out", paper=paper)
+        write_report(study(n=2).drop(columns=["plan_success"]), tmp_path / "out", paper=paper)
     assert not (tmp_path / "out").exists()
 
 
@@ -97,7 +114,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, sys.argv[1])
-from report_data import study
+from report_data import executed, study
 
 from graspbench.report import write_report
 

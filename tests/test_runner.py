@@ -63,7 +63,7 @@ def toy_trial(settings: ToySettings, key: TrialKey) -> list[dict]:
             {
                 "selection": sel,
                 "grasp_id": rng.integers(0, 30),
-                "success": ok,
+                "plan_success": ok,
                 "failure_reason": None if ok else "no_ik_goal",
                 "hand_disp_m": rng.random() if ok else float("nan"),
                 "plan_time_s": rng.random(),
@@ -135,7 +135,7 @@ def test_raising_trial_is_recorded_and_study_goes_on(tmp_path: Path, reference, 
     err = frame[frame["error"].notna()]
     assert list(err["object"]) == ["can", "mug"] and (err["trial"] == 3).all()
     assert (err["error"] == "RuntimeError: toy failure on trial 3").all()
-    assert (err["failure_reason"] == "error").all() and not err["success"].any()
+    assert (err["failure_reason"] == "error").all() and not err["plan_success"].any()
     assert err["selection"].isna().all()
     pd.testing.assert_frame_equal(
         frame[frame["error"].isna()].reset_index(drop=True),

@@ -100,3 +100,45 @@ def test_a_closed_poured_object_is_a_hollow_shell_open_at_the_top() -> None:
     assert obj.radius - 0.005 < r_in < obj.radius
     inside = pm.cavity.contains(np.array([[0.0, 0.0, 0.1], [obj.radius + 0.01, 0.0, 0.1], [0.0, 0.0, 0.3]]))
     assert inside.tolist() == [True, False, False]
+
+
+def test_fixture_and_receiver_are_static_bodies_posed_by_reset() -> None:
+    """Static (not mocap) so that what rests on them may sleep; reset poses them through the model."""
+    for world, name, T in ((WorldSpec("cheezit", fixture="open_box"), "fixture", T_FIX),
+                           (WorldSpec("white_cup", receiver="red_cup"), "receiver", T_REC)):  # fmt: skip
+        pm = build_physics_model(world)
+        m, d = pm.model, pm.data
+        b = m.body(name).id
+        assert m.body_mocapid[b] == -1 and m.body_weldid[b] == 0 and m.nmocap == 0
+        fix, rec = (T, None) if name == "fixture" else (None, T)
+        reset(pm, Q_ARM, np.zeros(6), T_OBJ, fix, rec)
+        assert np.allclose(d.xpos[b], T[:3, 3]) and np.allclose(d.xmat[b].reshape(3, 3), T[:3, :3])
+        reset(pm, Q_ARM, np.zeros(6), T_OBJ)  # no fixture or receiver this time: parked below the floor
+        assert d.xpos[b][2] < -5.0
+
+
+def test_particles_resting_in_the_receiver_fall_asleep() -> None:
+    pm = build_physics_model(WorldSpec("white_cup", receiver="red_cup"))
+    m, d = pm.model, pm.data
+    reset(pm, Q_ARM, np.zeros(6), spatial.make_T(np.eye(3), [0.30, 0.20, Z_TABLE + 0.002]), None, T_REC)
+    for k, adr in enumerate(pm.particle_qpos):  # dropped into the receiver from 5–25 cm
+        p = T_REC[:3, 3] + [0.012 * (k % 3 - 1), 0.012 * (k % 2), 0.05 + 0.01 * k]
+        d.qpos[adr : adr + 3] = p - m.body_pos[pm.particle_bodies[k]]
+    mujoco.mj_step(m, d, nstep=round(3.0 / m.opt.timestep))
+    local = (particle_positions(pm) - T_REC[:3, 3]) @ T_REC[:3, :3]
+    assert pm.receiver_cavity is not None and np.all(pm.receiver_cavity.contains(local, margin=0.006))
+    assert not np.any(d.body_awake[pm.particle_bodies])
+
+
+def test_default_particles_collide_with_containers_not_with_each_other() -> None:
+    cfg = ExecConfig()
+    m = build_physics_model(WorldSpec("white_cup", receiver="red_cup"), cfg).model
+    g = m.geom("particle0_geom").id
+    obj, rec = m.geom("object_wall1").id, m.geom("receiver_wall1").id
+
+    def collide(a: int, b: int) -> bool:
+        return bool(m.geom_contype[a] & m.geom_conaffinity[b] or m.geom_contype[b] & m.geom_conaffinity[a])
+
+    assert collide(g, obj) and collide(g, rec) and not collide(g, m.geom("particle1_geom").id)
+    assert not cfg.particle_collisions
+    assert cfg.refsafe == (not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE)

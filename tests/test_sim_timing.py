@@ -82,3 +82,31 @@ def test_bad_input_is_refused() -> None:
         time_parameterize(np.zeros((3, 7)), V, -A, dt=0.02)
     with pytest.raises(ConfigError):
         time_parameterize(np.zeros((3, 7)), V, A, dt=0.0)
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_a_straight_piece_in_closed_form_matches_toppra(seed: int) -> None:
+    """The closed-form trapezoid along a line is what toppra finds there (to its grid), but exact."""
+    import toppra
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    rng = np.random.default_rng(seed)
+    q0, q1 = rng.uniform(-1.0, 1.0, 7), rng.uniform(-1.0, 1.0, 7)
+    tp = time_parameterize(np.linspace(q0, q1, 30), V, A, dt=0.02)
+    vl, al = np.column_stack([-V, V]) * 0.97, np.column_stack([-A, A]) * 0.97
+    path = toppra.SplineInterpolator([0.0, float(np.linalg.norm(q1 - q0))], np.stack([q0, q1]))
+    ref = algo.TOPPRA(
+        [constraint.JointVelocityConstraint(vl), constraint.JointAccelerationConstraint(al)],
+        path,
+        gridpoints=np.linspace(0.0, path.duration, 200),
+        parametrizer="ParametrizeConstAccel",
+    ).compute_trajectory(0.0, 0.0)
+    assert ref is not None
+    assert tp.duration <= ref.duration * (1 + 1e-6) and tp.duration >= 0.995 * ref.duration
+    inside = tp.t <= ref.duration
+    assert np.max(np.abs(np.asarray(ref(tp.t[inside])) - tp.q[inside])) < 0.01
+    # Some joint runs at its (scaled) speed or acceleration limit: nothing faster is allowed.
+    assert np.max(np.abs(tp.qd) / (0.97 * V)) == pytest.approx(1.0, abs=1e-6) or np.max(
+        np.abs(np.diff(tp.qd, axis=0) / np.diff(tp.t)[:, None]) / (0.97 * A)
+    ) == pytest.approx(1.0, abs=1e-3)

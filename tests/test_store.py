@@ -10,7 +10,8 @@ import pandas as pd
 import pytest
 
 from graspbench.errors import ConfigError
-from graspbench.experiment.store import KEY_COLUMNS, RECORD_COLUMNS, RecordStore
+from graspbench.experiment.store import KEY_COLUMNS, RECORD_COLUMNS, RecordStore, read_records
+from graspbench.vocabulary import RECORD_SCHEMA
 
 SETTINGS = {"study": "toy", "trials": 3, "objects": ["mug", "can"], "budget_s": 2.5}
 SELECTIONS = ("start", "goal", "avg", "worst", "random")
@@ -36,7 +37,7 @@ def rows(k: dict, selections=SELECTIONS) -> list[dict]:
             {
                 "selection": sel,
                 "grasp_id": np.int64(rng.integers(0, 40)),
-                "success": np.bool_(ok),
+                "plan_success": np.bool_(ok),
                 "failure_reason": None if ok else "plan_timeout:transfer",
                 "hand_disp_m": np.float64(rng.random()) if ok else float("nan"),
                 "plan_time_s": float(rng.random()),
@@ -93,7 +94,9 @@ def test_half_written_last_line_is_ignored_then_cut(tmp_path: Path) -> None:
 
 
 def error_row(k: dict) -> list[dict]:
-    return [{"selection": None, "success": False, "failure_reason": "error", "error": "RuntimeError: boom"}]
+    return [
+        {"selection": None, "plan_success": False, "failure_reason": "error", "error": "RuntimeError: boom"}
+    ]
 
 
 def test_error_records_are_not_done_and_the_latest_record_wins(tmp_path: Path) -> None:
@@ -135,11 +138,11 @@ def test_frame_columns_dtypes_and_order(tmp_path: Path) -> None:
     ks = [key("mug", 1), key("can", 0, receiver="bowl"), key("mug", 0), key("can", 0)]
     for k in ks:  # trials finish in any order, selections come in any order
         store.append(k, rows(k, selections=SELECTIONS[::-1]))
-    store.append(key("box", 0), [{"selection": None, "success": False, "failure_reason": "error",
+    store.append(key("box", 0), [{"selection": None, "plan_success": False, "failure_reason": "error",
                                   "error": "RuntimeError: boom"}])  # fmt: skip
     df = store.frame()
     assert tuple(df.columns) == RECORD_COLUMNS
-    assert df["success"].dtype == bool
+    assert df["plan_success"].dtype == bool
     for c in ("hand_disp_m", "plan_time_s", "rank_time_s"):
         assert df[c].dtype == np.float64
     for c in ("trial", "seed"):
@@ -153,9 +156,58 @@ def test_frame_columns_dtypes_and_order(tmp_path: Path) -> None:
     assert list(df["selection"].iloc[1:6]) == list(SELECTIONS)
     assert list(df["trial"].iloc[11:]) == [0] * 5 + [1] * 5
     err = df.iloc[0]
-    assert err["error"] == "RuntimeError: boom" and not err["success"] and pd.isna(err["grasp_id"])
+    assert err["error"] == "RuntimeError: boom" and not err["plan_success"] and pd.isna(err["grasp_id"])
     assert np.isnan(df.loc[df["failure_reason"].notna() & (df["object"] != "box"), "hand_disp_m"]).all()
     assert json.loads(df["segment_times_s"].iloc[1]) == {"pick": 0.1, "transfer": 0.2}
+
+
+_PANDAS_DTYPE = {"str": "string", "int": "int64", "Int64": "Int64", "float": "float64", "bool": "bool",
+                 "boolean": "boolean"}  # fmt: skip
+
+
+def _executed_rows(k: dict) -> list[dict]:
+    """Rows with the executed verdict: the first selection succeeds in execution, the second slips."""
+    out = rows(k)
+    for r, ok in zip(out, (True, False, None, None, None), strict=True):
+        if ok is None:  # a planned failure: no execution, the plan's reason
+            r.update(plan_success=False, failure_reason="no_ik_goal", exec_success=False,
+                     exec_failure_reason="no_ik_goal")  # fmt: skip
+        else:
+            r.update(plan_success=True, failure_reason=None, exec_success=ok,
+                     exec_failure_reason="" if ok else "exec_slip", slip_m=0.002 if ok else 0.03,
+                     exec_sim_s=21.5, exec_wall_s=0.4, poured_fraction=float("nan"))  # fmt: skip
+    return out
+
+
+def test_every_column_has_the_vocabularys_dtype(tmp_path: Path) -> None:
+    store = RecordStore(tmp_path, SETTINGS)
+    store.append(key(), _executed_rows(key()))
+    store.append(key(trial=1), rows(key(trial=1)))  # not executed: executed columns missing
+    df = store.frame()
+    assert tuple(df.columns) == RECORD_COLUMNS
+    for c in RECORD_SCHEMA:
+        assert df[c.name].dtype == _PANDAS_DTYPE[c.dtype], c.name
+    executed, plain = df[df["trial"] == 0], df[df["trial"] == 1]
+    assert executed["exec_success"].tolist() == [True, False, False, False, False]
+    assert executed["exec_failure_reason"].tolist() == ["", "exec_slip", *["no_ik_goal"] * 3]
+    assert executed["slip_m"].iloc[1] == 0.03 and np.isnan(executed["poured_fraction"]).all()
+    assert plain["exec_success"].isna().all() and plain["exec_failure_reason"].isna().all()
+    _, parquet = store.export()
+    pd.testing.assert_frame_equal(pd.read_parquet(parquet), df)
+
+
+def test_records_of_the_format_before_execution_are_read_under_todays_names(tmp_path: Path) -> None:
+    store = RecordStore(tmp_path / "old", SETTINGS)
+    old = [{("success" if c == "plan_success" else c): v for c, v in r.items()} for r in rows(key())]
+    store.append(key(), old)
+    df = store.frame()
+    assert "success" not in df.columns and df["plan_success"].tolist() == [r["success"] for r in old]
+    legacy = df.rename(columns={"plan_success": "success"}).drop(columns=["exec_success"])
+    folder = tmp_path / "committed"
+    folder.mkdir()
+    legacy.to_parquet(folder / "records.parquet")
+    back = read_records(folder)
+    assert "success" not in back.columns and back["plan_success"].tolist() == df["plan_success"].tolist()
 
 
 def test_export_csv_and_parquet(tmp_path: Path) -> None:

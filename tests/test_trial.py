@@ -1,4 +1,5 @@
-"""Tests of one trial: determinism (in and across processes), records, the detailed result, bad keys."""
+"""Tests of one trial: determinism (in and across processes), records, the detailed result, execution in
+physics, bad keys."""
 
 from __future__ import annotations
 
@@ -24,6 +25,8 @@ from graspbench.experiment.trial import (
     TrialResult,
     bench,
     draw_instance,
+    execute_plan,
+    physics_model,
     plan_seed,
     rows_of,
     run_trial,
@@ -32,13 +35,24 @@ from graspbench.experiment.trial import (
     validate_key,
 )
 from graspbench.planning.config import PlannerConfig
-from graspbench.vocabulary import RECORD_COLUMNS, SELECTIONS, TIME_COLUMNS, VARIANTS, is_failure_reason
+from graspbench.sim.config import ExecConfig
+from graspbench.vocabulary import (
+    EXEC_COLUMNS,
+    EXEC_FAILURE_REASONS,
+    RECORD_COLUMNS,
+    SELECTIONS,
+    TIME_COLUMNS,
+    VARIANTS,
+    is_failure_reason,
+)
 from graspbench.world.catalog import list_objects, objects_with_role
 
 REPO = Path(__file__).resolve().parent.parent
 # A planning budget no OMPL call of these trials comes near: then nothing is stopped by the clock
-# and the records cannot depend on the load of the machine the tests share.
-SETTINGS = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
+# and the records cannot depend on the load of the machine the tests share. The planning tests judge
+# plans only (execute=none); PHYSICS executes them as the default study does.
+SETTINGS = StudySettings(planner=PlannerConfig(time_limit_s=10.0), execute=None)
+PHYSICS = dataclasses.replace(SETTINGS, execute=ExecConfig())
 PP_KEY = TrialKey("pick_place", "on_table", "pringles", None, 0, 0)  # every OMPL call ends well within budget
 POUR_KEY = TrialKey("pour", "pour", "pringles", "red_bowl", 1, 0)  # every OMPL call ends well within budget
 
@@ -79,7 +93,7 @@ def test_a_trial_run_twice_gives_identical_records(pp_rows: list[dict[str, Any]]
 def test_a_pour_trial_run_twice_gives_identical_records() -> None:
     a = run_trial(SETTINGS, POUR_KEY)
     assert not any(r["failure_reason"].startswith("plan_timeout") for r in a)
-    assert any(r["success"] for r in a)
+    assert any(r["plan_success"] for r in a)
     assert _strip(run_trial(SETTINGS, POUR_KEY)) == _strip(a)
 
 
@@ -89,7 +103,7 @@ def test_a_trial_in_a_separate_process_gives_identical_records(pp_rows: list[dic
         import json
         from graspbench.experiment import StudySettings, TrialKey, run_trial
         from graspbench.planning import PlannerConfig
-        settings = StudySettings(planner=PlannerConfig(time_limit_s=10.0))
+        settings = StudySettings(planner=PlannerConfig(time_limit_s=10.0), execute=None)
         rows = run_trial(settings, TrialKey(*{list(PP_KEY.as_tuple())!r}))
         print(json.dumps(rows))
         """
@@ -146,7 +160,7 @@ def test_rows_have_one_entry_per_selection_and_the_record_columns(pp_rows: list[
         assert {k: r[k] for k in PP_KEY.as_dict()} == PP_KEY.as_dict()
         assert r["error"] == ""
         assert is_failure_reason(r["failure_reason"])
-        if r["success"]:
+        if r["plan_success"]:
             assert r["failure_reason"] == "" and r["hand_disp_m"] > 0
         else:
             assert r["failure_reason"] and math.isnan(r["hand_disp_m"])
@@ -178,8 +192,8 @@ def test_selected_grasps_follow_the_metric(pp_rows: list[dict[str, Any]]) -> Non
     for a in pp_rows:
         for c in pp_rows:
             if a["grasp_id"] == c["grasp_id"]:
-                assert (a["success"], a["n_checks"], a["plan_time_s"]) == (
-                    c["success"],
+                assert (a["plan_success"], a["n_checks"], a["plan_time_s"]) == (
+                    c["plan_success"],
                     c["n_checks"],
                     c["plan_time_s"],
                 )
@@ -195,7 +209,7 @@ def test_a_trial_without_a_feasible_instance_says_so(monkeypatch: pytest.MonkeyP
     assert result.n_resample == SETTINGS.pick_place.region.max_resample
     rows = rows_of(result)
     assert [r["selection"] for r in rows] == list(SELECTIONS)
-    assert all(r["failure_reason"] == "no_feasible_instance" and not r["success"] for r in rows)
+    assert all(r["failure_reason"] == "no_feasible_instance" and not r["plan_success"] for r in rows)
     assert all(r["n_grasps"] == result.n_grasps > 0 and r["grasp_id"] == -1 for r in rows)
 
 
@@ -266,6 +280,97 @@ def test_the_plan_state_puts_the_world_where_the_plan_was_checked(pp_result: Tri
             assert bool(np.all(b.checker.free_mask(seg.path[:: max(1, len(seg.path) // 20)])))
     finally:
         w.detach()
+
+
+# ---------------------------------------------------------------------------- execution in physics
+@pytest.fixture(scope="module")
+def pp_executed() -> TrialResult:
+    return trial_result(PHYSICS, PP_KEY)
+
+
+def test_without_execution_the_executed_columns_are_missing(
+    pp_result: TrialResult, pp_rows: list[dict[str, Any]]
+) -> None:
+    assert not pp_result.executed and all(s.execution is None for s in pp_result.selections)
+    assert all(r[c] is None for r in pp_rows for c in EXEC_COLUMNS)
+
+
+def test_every_successful_plan_is_executed_and_its_rows_filled(
+    pp_executed: TrialResult, pp_rows: list[dict[str, Any]]
+) -> None:
+    r = pp_executed
+    assert r.executed
+    rows = rows_of(r)
+    # Execution comes after planning and changes nothing of it.
+    plan_columns = [c for c in RECORD_COLUMNS if c not in EXEC_COLUMNS]
+    assert _strip([{c: x[c] for c in plan_columns} for x in rows]) == _strip(
+        [{c: x[c] for c in plan_columns} for x in pp_rows]
+    )
+    assert any(x["plan_success"] for x in rows)
+    for s, row in zip(r.selections, rows, strict=True):
+        assert list(row) == list(RECORD_COLUMNS)
+        if s.outcome is None or not s.outcome.success:
+            assert s.execution is None
+            assert row["exec_success"] is False and row["exec_failure_reason"] == row["failure_reason"]
+            assert row["exec_sim_s"] is None and row["slip_m"] is None
+            continue
+        ex = s.execution
+        assert ex is not None
+        assert row["exec_success"] is ex.success and row["exec_failure_reason"] == ex.failure_reason
+        assert ex.failure_reason in ("", *EXEC_FAILURE_REASONS) and is_failure_reason(ex.failure_reason)
+        assert row["exec_failed_phase"] == ex.failed_phase and (ex.failed_phase == "") == ex.success
+        assert row["slip_m"] == ex.slip_m and row["slip_deg"] == ex.slip_deg >= 0.0
+        assert _strip([{"shift": row["grasp_shift_m"], "tilt": row["tilt_deg"]}]) == _strip(
+            [{"shift": ex.grasp_shift_m, "tilt": ex.tilt_deg}]
+        )
+        assert row["exec_sim_s"] == ex.exec_sim_s > 1.0 and row["exec_wall_s"] == ex.exec_wall_s > 0.0
+        assert math.isnan(row["poured_fraction"])  # no content in a pick-and-place
+        if ex.success:
+            assert row["place_error_m"] <= PHYSICS.execute.place_error_m  # type: ignore[union-attr]
+        # Rules choosing the same grasp share its plan and its execution.
+        for t in r.selections:
+            if t.grasp_id == s.grasp_id:
+                assert t.execution is ex
+
+
+def test_executed_records_are_identical_on_a_rerun(pp_executed: TrialResult) -> None:
+    run_trial(PHYSICS, TrialKey("pick_place", "on_table", "pringles", None, 2, 0))  # the scene reused between
+    assert _strip(run_trial(PHYSICS, PP_KEY)) == _strip(rows_of(pp_executed))
+
+
+def test_a_pour_is_executed_with_its_content() -> None:
+    rows = run_trial(dataclasses.replace(PHYSICS, selections=("start", "worst")), POUR_KEY)  # two pours
+    executed = [r for r in rows if r["plan_success"]]
+    assert executed
+    n = PHYSICS.execute.n_particles  # type: ignore[union-attr]
+    for r in executed:
+        assert r["exec_failure_reason"] in ("", *EXEC_FAILURE_REASONS)
+        parts = (r["poured_fraction"], r["spilled_fraction"])
+        assert all(0.0 <= x <= 1.0 and round(x * n) == pytest.approx(x * n) for x in parts)
+        assert r["spilled_transport_fraction"] + r["spilled_tilting_fraction"] == pytest.approx(
+            r["spilled_fraction"]
+        )
+        assert r["exec_success"] == (r["exec_failure_reason"] == "")
+        assert math.isnan(r["place_error_m"])  # nothing is placed in a pour
+
+
+def test_the_physics_scene_is_built_once_per_world() -> None:
+    pm = physics_model(PHYSICS, PP_KEY)
+    assert physics_model(PHYSICS, dataclasses.replace(PP_KEY, trial=5, seed=3)) is pm
+    assert physics_model(PHYSICS, dataclasses.replace(PP_KEY, variant="on_box")) is not pm
+    stricter = dataclasses.replace(PHYSICS, execute=ExecConfig(place_error_m=0.01))
+    assert physics_model(stricter, PP_KEY) is not pm  # the settings are part of it
+    assert pm.world == bench(PHYSICS, PP_KEY).world.spec
+    with pytest.raises(ConfigError, match="execute=none"):
+        physics_model(SETTINGS, PP_KEY)
+
+
+def test_a_failed_plan_is_not_executed(pp_result: TrialResult) -> None:
+    s = pp_result.selections[0]
+    assert s.outcome is not None and s.state is not None
+    failed = dataclasses.replace(s.outcome, success=False, failure_reason="no_ik_goal")
+    with pytest.raises(ConfigError, match="cannot be executed"):
+        execute_plan(physics_model(PHYSICS, PP_KEY), "pick_place", failed, s.state)
 
 
 def test_the_plan_seed_does_not_depend_on_the_rule() -> None:

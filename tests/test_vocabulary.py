@@ -36,8 +36,40 @@ def test_names_are_unique_and_keys_lead_the_record() -> None:
     assert v.GOAL_AWARE_SELECTIONS <= set(v.SELECTIONS)
     assert set(v.ROLE_OF_TASK_OBJECT) == set(v.TASKS)
     assert set(v.ROLE_OF_TASK_OBJECT.values()) <= set(v.ROLES)
-    assert all(c.dtype in ("str", "int", "Int64", "float", "bool") for c in v.RECORD_SCHEMA)
+    assert all(c.dtype in v.DTYPES for c in v.RECORD_SCHEMA)
     assert all(c.name.endswith(("_m", "_s")) for c in v.RECORD_SCHEMA if c.unit in ("m", "s"))
+    assert all(c.name.endswith("_deg") for c in v.RECORD_SCHEMA if c.unit == "deg")
+
+
+def test_the_executed_verdict_is_in_the_vocabulary() -> None:
+    from graspbench.sim import checks
+
+    assert v.RECORD_COLUMNS[-len(v.EXEC_COLUMNS) :] == v.EXEC_COLUMNS
+    assert v.COLUMN["plan_success"].dtype == "bool" and v.COLUMN["exec_success"].dtype == "boolean"
+    issue = {"exec_failure_reason", "slip_m", "place_error_m", "tilt_deg", "poured_fraction"}
+    assert issue | {"spilled_fraction", "exec_sim_s", "exec_wall_s"} <= set(v.EXEC_COLUMNS)
+    assert "exec_wall_s" in v.TIME_COLUMNS and "exec_sim_s" not in v.TIME_COLUMNS
+    assert dict(v.LEGACY_COLUMNS) == {"success": "plan_success"} and "success" not in v.RECORD_COLUMNS
+    assert v.EXEC_FAILURE_REASONS == checks.EXEC_FAILURES
+    assert v.EXEC_FAILURE_REASONS == (
+        "exec_slip", "exec_drop", "exec_knocked", "exec_collision", "exec_place_offset", "exec_tipped",
+        "exec_spill", "exec_timeout",
+    )  # fmt: skip
+    assert all(v.is_failure_reason(r) and not v.FAILURE[r].per_segment for r in v.EXEC_FAILURE_REASONS)
+    assert "| `exec_spill` | executed |" in v.failure_reasons_markdown()
+
+
+def test_every_check_returns_a_reason_of_the_vocabulary() -> None:
+    from graspbench.sim import checks
+    from graspbench.sim.config import ExecConfig
+
+    cfg = ExecConfig()
+    found = {
+        checks.slipped(1.0, 0.0, cfg), checks.dropped(1.0, cfg), checks.knocked(1.0, 0.0, cfg),
+        checks.touching_after_release(True), checks.harmful_contact(1e3, cfg), checks.placed_offset(1.0, cfg),
+        checks.tipped(90.0, cfg), checks.spilled(0.0, cfg), checks.timed_out(2.0, 1.0),
+    }  # fmt: skip
+    assert found == set(v.EXEC_FAILURE_REASONS)
 
 
 def test_failure_reason_values_are_checked() -> None:
@@ -56,8 +88,15 @@ def test_failure_reason_values_are_checked() -> None:
 def test_committed_records_use_only_the_vocabulary() -> None:
     import pandas as pd
 
-    df = pd.read_parquet(README.parent / "results" / "paper" / "records.parquet")
-    assert set(v.RECORD_COLUMNS) <= set(df.columns)
+    from graspbench.experiment.store import upgrade_columns
+
+    df = upgrade_columns(pd.read_parquet(README.parent / "results" / "paper" / "records.parquet"))
+    if "exec_success" not in df.columns:  # made before the executed verdict existed (execute=none)
+        assert set(v.RECORD_COLUMNS) - set(v.EXEC_COLUMNS) <= set(df.columns)
+    else:
+        assert set(v.RECORD_COLUMNS) <= set(df.columns)
+        bad = {r for r in df["exec_failure_reason"].dropna() if not v.is_failure_reason(r)}
+        assert not bad, f"executed failure reasons outside the vocabulary: {sorted(bad)}"
     bad = {r for r in df["failure_reason"].fillna("") if not v.is_failure_reason(r)}
     assert not bad, f"failure reasons outside the vocabulary: {sorted(bad)}"
     assert set(df["selection"].dropna()) <= set(v.SELECTIONS)

@@ -79,9 +79,11 @@
               <body name="link5" quat="0.5 0.5 0.5 0.5">
                 <inertial pos="0 0 0.17" mass="1.2" diaginertia="0.007 0.007 0.0015"/>
                 <joint name="joint5" class="size3" range="-3.1216 3.1216"/>
-                <geom class="visual_link" type="cylinder" size="0.048" fromto="0 0 0.1 0 0 0.26"/>
+                <!-- The forearm stops 83 mm short of the wrist centre (a 33 mm neck before the wrist sphere) so
+                  the flange clears it at |q6| = 2.07 rad (4.9 mm): no link5-link7 exclusion needed. -->
+                <geom class="visual_link" type="cylinder" size="0.048" fromto="0 0 0.1 0 0 0.24"/>
                 <geom name="forearm_collision" class="collision" type="cylinder" size="0.048"
-                  fromto="0 0 0.1 0 0 0.26"/>
+                  fromto="0 0 0.1 0 0 0.24"/>
                 <body name="link6" pos="0 0 0.323" quat="0.5 -0.5 -0.5 -0.5">
                   <inertial pos="0 0 0" mass="1.9" diaginertia="0.0019 0.0019 0.0019"/>
                   <joint name="joint6" class="size3" range="-2.07 2.07"/>
@@ -164,10 +166,6 @@
       </body>
     </body>
   </worldbody>
-
-  <contact>
-    <exclude body1="link5" body2="link7"/>
-  </contact>
 
   <actuator>
     <!-- ctrlrange = joint range, forcerange = URDF effort. URDF velocity limits [rad/s], which MuJoCo

@@ -15,7 +15,10 @@ pour:
   min_separation: 0.25
   edge_margin: 0.10
   n_guesses: 16            # N of the paper's Algorithm 3
-  tilts_deg: [0.0, 15.0, 30.0]
+  tilts_deg: [20.0, 25.0, 30.0]         # the main axis below the horizontal at the pouring pose [deg]
   rolls_deg: [0.0, 90.0, 180.0, 270.0]   # the poured object's roll about its own axis is free
-  delta: 0.03
+  delta: 0.03              # the opening's lowest point over the receiver's rim [m]
+  min_pour_tilt_deg: 20.0  # least tilt below the horizontal of a pouring pose: the content must run out [deg]
+  rim_margin: 0.01         # the opening stays this far inside the receiver's inner rim, seen from above [m]
+  clearance: 0.01          # the poured object stays this high over the receiver's rim and the table [m]
   max_resample: 50

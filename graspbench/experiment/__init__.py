@@ -8,6 +8,7 @@ Typical use::
 
     result = trial_result(StudySettings(), TrialKey("pick_place", "on_table", "pringles", None, 0, 0))
     plan = result.selection("avg").outcome  # segments with joint paths [rad] and held flags
+    verdict = result.selection("avg").execution  # the plan executed in physics (None: not executed)
 
 :class:`TrialKey` loads nothing heavy; the other names load MuJoCo and OMPL (trial) or the runner's
 dependencies when first used, so that reading records does not.
@@ -32,6 +33,8 @@ if TYPE_CHECKING:
         TrialResult,
         bench,
         draw_instance,
+        execute_plan,
+        physics_model,
         plan_grasp,
         rows_of,
         run_trial,
@@ -50,6 +53,8 @@ __all__ = [
     "TrialResult",
     "bench",
     "draw_instance",
+    "execute_plan",
+    "physics_model",
     "plan_grasp",
     "rows_of",
     "run_study",
@@ -69,6 +74,8 @@ _LAZY = {
     "TrialResult": "trial",
     "bench": "trial",
     "draw_instance": "trial",
+    "execute_plan": "trial",
+    "physics_model": "trial",
     "plan_grasp": "trial",
     "rows_of": "trial",
     "run_trial": "trial",

@@ -111,7 +111,7 @@ def _execute(trial_fn: TrialFn, settings: Any, key: TrialKey) -> _Outcome:
 
 def error_row(key: TrialKey, error: str) -> dict[str, Any]:
     """The single row recording a trial that failed with ``error`` ("ExceptionType: message")."""
-    row = {**_key_dict(key), "selection": None, "success": False, "failure_reason": ERROR_REASON}
+    row = {**_key_dict(key), "selection": None, "plan_success": False, "failure_reason": ERROR_REASON}
     return {**row, "error": error}
 
 

@@ -16,6 +16,7 @@ from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.grasps import GraspConfig
 from graspbench.metric import MetricConfig
 from graspbench.planning.config import PlannerConfig
+from graspbench.sim.config import ExecConfig
 from graspbench.tasks.pick_place import PickPlaceConfig
 from graspbench.tasks.pour import PourConfig
 from graspbench.vocabulary import SELECTIONS
@@ -44,6 +45,9 @@ class StudySettings:
             ``configs/object/`` (a file there overrides a catalog file of the same name). Paths
             relative to the working folder; :func:`graspbench.config.study_from_config` makes them
             absolute so that workers find them wherever they run.
+        execute: Physics execution of every successful plan and the thresholds of its verdict
+            (``execute=physics``), or ``None`` to judge plans only (``execute=none``: the records'
+            executed columns stay missing).
     """
 
     robot: str = "lwa4"
@@ -56,6 +60,7 @@ class StudySettings:
     selections: tuple[str, ...] = SELECTIONS
     ready_pos: tuple[float, float, float] = (0.30, -0.45, 1.10)
     object_dirs: tuple[str, ...] = ()
+    execute: ExecConfig | None = field(default_factory=ExecConfig)
 
     def __post_init__(self) -> None:
         for s in self.selections:
@@ -63,6 +68,8 @@ class StudySettings:
                 raise UnknownNameError("selection", s, metric.selection_rules())
         if not self.selections:
             raise ConfigError("at least one selection rule is needed")
+        if self.execute is not None and not isinstance(self.execute, ExecConfig):
+            raise ConfigError(f"execute must be execution settings or None, got {self.execute!r}")
         p = np.asarray(self.ready_pos, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ConfigError(f"robot.ready_pos must be 3 finite numbers [m], got {list(self.ready_pos)}")

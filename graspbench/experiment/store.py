@@ -13,8 +13,9 @@ A run folder holds:
   the latest record of a key is the one that counts.
 * ``records.csv`` and ``records.parquet``: tables written by :meth:`RecordStore.export`.
 
-Rows are flat (one per trial × selection) with the units in the column names; see
-:data:`RECORD_COLUMNS`.
+Rows are flat (one per trial × selection) with the units in the column names; their columns and
+dtypes are the vocabulary's (:data:`~graspbench.vocabulary.RECORD_SCHEMA`). Records of the format
+before the executed verdict (planned success named ``success``) are read under today's names.
 """
 
 from __future__ import annotations
@@ -35,57 +36,54 @@ import pandas as pd
 
 from graspbench.errors import ConfigError
 from graspbench.fileio import atomic_write, atomic_write_bytes
-from graspbench.vocabulary import FAILURE
+from graspbench.vocabulary import (
+    FAILURE,
+    KEY_COLUMNS,
+    LEGACY_COLUMNS,
+    RECORD_COLUMNS,
+    SELECTIONS,
+    columns_of_dtype,
+)
 
 try:  # POSIX advisory locks keep two writers out of one folder; elsewhere the lock is skipped.
     import fcntl
 except ImportError:  # pragma: no cover - non-POSIX
     fcntl = None  # type: ignore[assignment]
 
-KEY_COLUMNS: tuple[str, ...] = ("task", "variant", "object", "receiver", "trial", "seed")
-"""Columns identifying one trial."""
-
-RECORD_COLUMNS: tuple[str, ...] = (
-    "task",  # task name, e.g. "pick_place" | "pour"
-    "variant",  # task variant, e.g. "on_table"
-    "object",  # manipulated object name
-    "receiver",  # receiving object name (pouring), missing otherwise
-    "trial",  # trial index within the study
-    "seed",  # study seed
-    "selection",  # grasp selection rule: start | goal | avg | worst | random (missing on error rows)
-    "grasp_id",  # index of the selected grasp in the candidate set (missing when none was selected)
-    "success",  # the selected grasp gave a complete plan of every segment
-    "failure_reason",  # why it failed (no_ik_start, plan_timeout:<segment>, error, ...); missing on success
-    "hand_disp_m",  # path length of the grasp point along the whole task [m]
-    "plan_time_s",  # wall time planning the task for the chosen grasp [s]
-    "rank_time_s",  # wall time ranking the grasps [s]
-    "m_a_start",  # m_a of the selected grasp at the start pose [count]
-    "m_a_goal",  # m_a of the selected grasp at the goal pose [count]
-    "n_grasps",  # candidate grasps of the object [count]
-    "n_feasible",  # grasps with m_a > 0 at the start [count]
-    "n_checks",  # collision checks spent on the trial [count]
-    "segment_times_s",  # JSON object segment name -> planning time [s]
-    "error",  # "ExceptionType: message" when the trial raised, missing otherwise
-)
-"""Columns of a record row, in table order."""
-
-SELECTION_ORDER: tuple[str, ...] = ("start", "goal", "avg", "worst", "random")
+SELECTION_ORDER: tuple[str, ...] = SELECTIONS
 """Order of the selections within a trial in :meth:`RecordStore.frame`; other names sort after them."""
 
-_STRING_COLUMNS = (
-    "task",
-    "variant",
-    "object",
-    "receiver",
-    "selection",
-    "failure_reason",
-    "segment_times_s",
-    "error",
-)
-_INT_COLUMNS = ("trial", "seed")
-_NULLABLE_INT_COLUMNS = ("grasp_id", "m_a_start", "m_a_goal", "n_grasps", "n_feasible", "n_checks")
-_FLOAT_COLUMNS = ("hand_disp_m", "plan_time_s", "rank_time_s")
-_BOOL_COLUMNS = ("success",)
+_STRING_COLUMNS = columns_of_dtype("str")
+_INT_COLUMNS = columns_of_dtype("int")
+_NULLABLE_INT_COLUMNS = columns_of_dtype("Int64")
+_FLOAT_COLUMNS = columns_of_dtype("float")
+_BOOL_COLUMNS = columns_of_dtype("bool")
+_NULLABLE_BOOL_COLUMNS = columns_of_dtype("boolean")
+
+
+def _upgrade_row(row: Mapping[str, Any]) -> Mapping[str, Any]:
+    """A row of an older format under today's column names (see :func:`upgrade_columns`)."""
+    if not any(old in row and new not in row for old, new in LEGACY_COLUMNS.items()):
+        return row
+    return {(LEGACY_COLUMNS[k] if k in LEGACY_COLUMNS and LEGACY_COLUMNS[k] not in row else k): v
+            for k, v in row.items()}  # fmt: skip
+
+
+def upgrade_columns(frame: pd.DataFrame) -> pd.DataFrame:
+    """Records of an older format under today's column names (:data:`LEGACY_COLUMNS`).
+
+    Records written before the executed verdict existed call planned success ``success``; it is
+    renamed ``plan_success`` (unless that column exists too). Other columns are left as they are.
+
+    Args:
+        frame: Records as read.
+
+    Returns:
+        The same frame, renamed where needed (a new frame; the argument is not modified).
+    """
+    rename = {old: new for old, new in LEGACY_COLUMNS.items() if old in frame.columns and new not in frame}
+    return frame.rename(columns=rename) if rename else frame
+
 
 RECORDS_FILE = "records.jsonl"
 META_FILE = "meta.json"
@@ -414,14 +412,15 @@ class RecordStore:
 
         Each trial contributes the rows of its latest record only (a retried error is replaced).
         Sorted by the key columns, then by selection (:data:`SELECTION_ORDER`), so the table does not
-        depend on the order trials finished in. dtypes: strings ``string``, ``trial``/``seed`` int64,
-        counts and ``grasp_id`` nullable ``Int64`` (missing where nothing was selected), times and
-        displacement float64 (NaN when missing), ``success`` bool.
+        depend on the order trials finished in. dtypes follow the vocabulary: ``str`` columns
+        ``string``, ``int`` int64, ``Int64`` nullable Int64 (missing where nothing was selected),
+        ``float`` float64 (NaN when missing), ``bool`` bool (``plan_success``; false on an error
+        row) and ``boolean`` the nullable boolean (``exec_success``: missing without execution).
         """
         records = []
         for entry in self._entries.values():
             for i, row in enumerate(entry["rows"]):
-                records.append({**row, "_row": i})
+                records.append({**_upgrade_row(row), "_row": i})
         df = pd.DataFrame.from_records(records) if records else pd.DataFrame()
         extras = sorted(c for c in df.columns if c not in RECORD_COLUMNS and c != "_row")
         df = df.reindex(columns=[*RECORD_COLUMNS, *extras, "_row"])
@@ -435,6 +434,8 @@ class RecordStore:
             df[c] = pd.to_numeric(df[c], errors="raise").astype("float64")
         for c in _BOOL_COLUMNS:
             df[c] = df[c].astype("boolean").fillna(False).astype(bool)
+        for c in _NULLABLE_BOOL_COLUMNS:
+            df[c] = df[c].astype("boolean")
         rank = {s: i for i, s in enumerate(SELECTION_ORDER)}
         sel = df["selection"]
         df["_sel_rank"] = sel.map(rank, na_action="ignore").astype("float64").fillna(len(rank))
@@ -476,7 +477,8 @@ def read_records(folder: Path | str) -> pd.DataFrame:
         folder: The folder holding the records.
 
     Returns:
-        One row per trial × selection, as :meth:`RecordStore.frame` (the Parquet file as exported).
+        One row per trial × selection, as :meth:`RecordStore.frame` (the Parquet file as exported,
+        an older format's columns renamed by :func:`upgrade_columns`).
 
     Raises:
         ConfigError: The folder or its records file is missing, unreadable or corrupt, or holds no record.
@@ -491,7 +493,7 @@ def read_records(folder: Path | str) -> pd.DataFrame:
         if source.name == RECORDS_FILE:
             frame = RecordStore(path, settings=None, read_only=True).frame()
         else:
-            frame = pd.read_parquet(source)
+            frame = upgrade_columns(pd.read_parquet(source))
     except ConfigError:
         raise
     except (OSError, ValueError) as exc:  # unreadable, or corrupt (pyarrow's errors are ValueErrors)

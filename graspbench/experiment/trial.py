@@ -1,15 +1,17 @@
-"""One deterministic trial, composed in a straight line: bench → instance → metric → selection → plan → rows.
+"""One deterministic trial, in a straight line: bench → instance → metric → selection → plan → execution.
 
 :func:`trial_result` runs a trial and keeps everything it computed (:class:`TrialResult`): the task
-instance, the ranking inputs, and per selection the chosen grasp, its plan and the world state the
-plan was checked in. :func:`run_trial` is that result as record rows (:func:`rows_of`).
+instance, the ranking inputs, and per selection the chosen grasp, its plan, the world state the
+plan was checked in and, when the settings execute (``execute=physics``), the plan's execution in
+MuJoCo physics. :func:`run_trial` is that result as record rows (:func:`rows_of`).
 
 A trial is a pure function of (study settings, key: task, variant, object, receiver, trial index,
 seed). Its randomness comes from one ``np.random.Generator`` seeded from the key
 (:func:`trial_rng`), the random selection draws from a second one, and every OMPL call is seeded
 from the key and the grasp (:func:`plan_seed`), so records do not depend on the worker that runs
-the trial nor on the order of trials. Benches (compiled world, grasps, planner) are built once per
-worker and reused (:func:`bench`).
+the trial nor on the order of trials. Benches (compiled world, grasps, planner) and physics scenes
+are built once per worker and reused (:func:`bench`, :func:`physics_model`); an execution resets its
+scene first, so it is a pure function of the plan and the world state too.
 """
 
 from __future__ import annotations
@@ -34,11 +36,15 @@ from graspbench.metric_arm import ArmMetric, arm_metric, first_feasible_pose
 from graspbench.planning.pipeline import Outcome, TaskPlanner, home_configuration
 from graspbench.robot.arm import Arm, load_arm
 from graspbench.robot.ik_srs import psi_grid
+from graspbench.sim.config import ExecConfig
+from graspbench.sim.execute import Execution, execute
+from graspbench.sim.model import PhysicsModel, build_physics_model
 from graspbench.tasks.conditions import validate_condition
 from graspbench.tasks.pick_place import FIXTURE_OF_VARIANT, sample_pick_place
 from graspbench.tasks.pour import sample_pour
 from graspbench.tasks.sampling import SamplingRegion, TaskInstance
 from graspbench.vocabulary import (
+    EXEC_COLUMNS,
     GOAL_AWARE_SELECTIONS,
     KEY_COLUMNS,
     RECORD_COLUMNS,
@@ -59,6 +65,8 @@ __all__ = [
     "TrialResult",
     "bench",
     "draw_instance",
+    "execute_plan",
+    "physics_model",
     "plan_grasp",
     "plan_seed",
     "rank_instance",
@@ -406,6 +414,67 @@ def plan_grasp(
     return outcome, state
 
 
+# ---------------------------------------------------------------------------- execution
+_PHYSICS: dict[tuple[Any, ...], PhysicsModel] = {}
+
+
+def physics_model(settings: StudySettings, key: TrialKey) -> PhysicsModel:
+    """The physics scene of a trial's world: compiled on first use in this process, then reused.
+
+    Scenes are cached by the bench's world and the execution settings; every execution resets the
+    scene's state (:func:`~graspbench.sim.model.reset`), so reuse does not carry anything over.
+
+    Args:
+        settings: Study settings with ``execute`` set.
+        key: The trial's key (its task, variant, object and receiver matter).
+
+    Raises:
+        ConfigError: if the settings do not execute (``execute`` is ``None``).
+        AssetError: if the physics scene does not compile.
+    """
+    if settings.execute is None:
+        raise ConfigError("these study settings do not execute plans (execute=none)")
+    spec = bench(settings, key).world.spec
+    ck = (spec, settings.execute)
+    if ck not in _PHYSICS:
+        _PHYSICS[ck] = build_physics_model(spec, settings.execute)
+    return _PHYSICS[ck]
+
+
+def execute_plan(
+    pm: PhysicsModel, task: str, outcome: Outcome, state: PlanState, cfg: ExecConfig | None = None
+) -> Execution:
+    """Execute a successful plan in physics, in the world state it was planned in.
+
+    Args:
+        pm: The physics scene of the trial's world (:func:`physics_model`).
+        task: ``pick_place`` or ``pour``.
+        outcome: A successful plan (its segments are executed in order).
+        state: The world the plan was checked in: object start and goal, fixture, receiver, grasp.
+        cfg: Thresholds and timing (default: those ``pm`` was built with).
+
+    Returns:
+        The executed verdict (:class:`~graspbench.sim.execute.Execution`).
+
+    Raises:
+        ConfigError: if the plan failed (there is nothing to execute).
+    """
+    if not outcome.success:
+        raise ConfigError(f"a failed plan ({outcome.failure_reason}) cannot be executed")
+    return execute(
+        pm,
+        outcome.segments,
+        task,
+        state.T_world_start,
+        state.T_world_goal,
+        state.T_object_hand,
+        state.preshape,
+        cfg,
+        T_world_fixture=state.T_world_fixture,
+        T_world_receiver=state.T_world_receiver,
+    )
+
+
 # ---------------------------------------------------------------------------- the trial
 @dataclass(frozen=True, eq=False)
 class SelectionResult:
@@ -419,6 +488,8 @@ class SelectionResult:
         state: The world state the plan was checked in.
         rank_time_s: Wall time of this rule's ranking, including m_a at the start and, for rules
             that use it, the goal guesses [s].
+        execution: The plan executed in physics (shared by rules choosing the same grasp);
+            ``None`` when the plan failed or the settings do not execute.
     """
 
     selection: str
@@ -427,6 +498,7 @@ class SelectionResult:
     outcome: Outcome | None
     state: PlanState | None
     rank_time_s: float
+    execution: Execution | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -442,6 +514,8 @@ class TrialResult:
             without an instance.
         selections: One result per selection rule, in the settings' order.
         n_resample: Draws rejected before the instance.
+        executed: Whether the settings execute successful plans in physics (``execute=physics``);
+            without, the rows' executed columns are missing.
     """
 
     key: TrialKey
@@ -450,6 +524,7 @@ class TrialResult:
     ranking: Ranking | None
     selections: tuple[SelectionResult, ...]
     n_resample: int
+    executed: bool = False
 
     def selection(self, name: str) -> SelectionResult:
         """The result of one selection rule (KeyError if the trial did not run it)."""
@@ -476,13 +551,16 @@ def trial_result(settings: StudySettings, key: TrialKey) -> TrialResult:
     """
     validate_key(key, settings.object_dirs)
     b = bench(settings, key)
+    executed = settings.execute is not None
     drawn = draw_instance(settings, key, b)
     if drawn is None:
         empty = tuple(SelectionResult(sel, None, None, None, None, 0.0) for sel in settings.selections)
-        return TrialResult(key, len(b.grasps), None, None, empty, _region(settings, key.task).max_resample)
+        n = _region(settings, key.task).max_resample
+        return TrialResult(key, len(b.grasps), None, None, empty, n, executed)
     instance, ranking, n_resample = drawn
     rng = selection_rng(key)
     plans: dict[int, tuple[Outcome, PlanState]] = {}
+    executions: dict[int, Execution | None] = {}
     results = []
     for sel in settings.selections:
         t0 = time.perf_counter()
@@ -497,16 +575,22 @@ def trial_result(settings: StudySettings, key: TrialKey) -> TrialResult:
             continue
         if g not in plans:
             plans[g] = plan_grasp(b, key, instance, ranking, g)
+            outcome, state = plans[g]
+            executions[g] = (
+                execute_plan(physics_model(settings, key), key.task, outcome, state)
+                if executed and outcome.success
+                else None
+            )
         outcome, state = plans[g]
-        results.append(SelectionResult(sel, int(g), b.grasps[g], outcome, state, rank_time))
-    return TrialResult(key, len(b.grasps), instance, ranking, tuple(results), n_resample)
+        results.append(SelectionResult(sel, int(g), b.grasps[g], outcome, state, rank_time, executions[g]))
+    return TrialResult(key, len(b.grasps), instance, ranking, tuple(results), n_resample, executed)
 
 
 # ---------------------------------------------------------------------------- rows
 _EMPTY_ROW: dict[str, Any] = {
     "selection": "",
     "grasp_id": -1,
-    "success": False,
+    "plan_success": False,
     "failure_reason": "",
     "hand_disp_m": float("nan"),
     "plan_time_s": 0.0,
@@ -518,8 +602,23 @@ _EMPTY_ROW: dict[str, Any] = {
     "n_checks": 0,
     "segment_times_s": "{}",
     "error": "",
+    **dict.fromkeys(EXEC_COLUMNS),  # missing unless the trial executes
 }
 """Value of each non-key record column before a trial fills it in."""
+
+
+def _exec_values(result: TrialResult, s: SelectionResult | None, plan_reason: str) -> dict[str, Any]:
+    """The executed columns of one selection's row.
+
+    Without execution they stay missing. A selection without a plan to execute (no instance, no
+    grasp, a failed plan) has failed the executed verdict too, for the plan's reason.
+    """
+    if not result.executed:
+        return {}
+    ex = s.execution if s is not None else None
+    if ex is None:
+        return {"exec_success": False, "exec_failure_reason": plan_reason}
+    return {**ex.record(), "slip_deg": ex.slip_deg, "grasp_shift_m": ex.grasp_shift_m}
 
 
 def _row(key: TrialKey, **values: Any) -> dict[str, Any]:
@@ -536,12 +635,14 @@ def rows_of(result: TrialResult) -> list[dict[str, Any]]:
     """The record rows of a trial: one per selection rule, in the settings' order."""
     key, ranking = result.key, result.ranking
     if ranking is None:
+        reason = failure_reason("no_feasible_instance")
         return [
             _row(
                 key,
                 selection=s.selection,
                 n_grasps=result.n_grasps,
-                failure_reason=failure_reason("no_feasible_instance"),
+                failure_reason=reason,
+                **_exec_values(result, None, reason),
             )
             for s in result.selections
         ]
@@ -554,7 +655,8 @@ def rows_of(result: TrialResult) -> list[dict[str, Any]]:
             "n_feasible": ranking.n_feasible,
         }
         if s.grasp_id is None or s.outcome is None:
-            rows.append(_row(key, **common, failure_reason=failure_reason("no_candidate")))
+            reason = failure_reason("no_candidate")
+            rows.append(_row(key, **common, failure_reason=reason, **_exec_values(result, None, reason)))
             continue
         g, out = s.grasp_id, s.outcome
         rows.append(
@@ -562,7 +664,7 @@ def rows_of(result: TrialResult) -> list[dict[str, Any]]:
                 key,
                 **common,
                 grasp_id=int(g),
-                success=bool(out.success),
+                plan_success=bool(out.success),
                 failure_reason=out.failure_reason,
                 hand_disp_m=float(out.hand_disp_m),
                 plan_time_s=float(out.plan_time_s),
@@ -572,6 +674,7 @@ def rows_of(result: TrialResult) -> list[dict[str, Any]]:
                 segment_times_s=json.dumps(
                     {k: round(v, 6) for k, v in out.segment_times_s.items()}, sort_keys=True
                 ),
+                **_exec_values(result, s, out.failure_reason),
             )
         )
     return rows

@@ -30,13 +30,31 @@ class PlannerConfig:
             that the simplified path depends on the seed alone, not on the machine's speed.
         simplify_time_s: Safety cap of the simplification [s], far above what the budget costs.
         resolution: OMPL's motion-validation resolution (fraction of the space's extent).
-        validate_step_rad: Largest joint step of the final dense re-validation [rad].
+        replan_resolution: OMPL's motion-validation resolution of the second attempt at a segment
+            whose first path failed the re-validation (fraction of the space's extent).
+        path_step_rad: Largest joint step between the rows of a segment's path [rad]; the path is
+            linear in joint space between its rows, and that is the path validated.
+        validate_step_m: Largest motion of any point of the robot (and of the held object)
+            between two samples of the final validation of every path [m]
+            (:meth:`~graspbench.robot.motion_bound.MotionBound.densify_cartesian`).
         pregrasp_distance: Stand-off of the pre-grasp and retreat poses along the approach axis.
         lift_height: Height of the lift above the grasp and of the pre-place above the place pose.
         psi_step_deg: Arm-angle grid of the goal-configuration search [deg].
         max_goal_configs: Candidate goal configurations tried per stage before giving up.
-        pour_tilt_deg: Extra tilt of the poured object beyond the pouring pose, planned as a
-            straight tilt-and-back motion [deg]; 0 (the paper's task) ends at the pouring pose.
+        straight_step_m: Largest translation of the hand between the IK poses of a straight
+            (Cartesian) segment [m].
+        straight_step_deg: Largest rotation of the hand between those poses [deg].
+        straight_tolerance_m: Largest distance of the grasp point from the straight line (or the
+            tilt's path) anywhere on a straight segment's validated path [m].
+        straight_max_joint_step_rad: Largest joint change between consecutive IK poses of a
+            straight segment [rad]; a larger one is a change of IK branch and rejects it.
+        transport_cone_deg: Largest angle [deg] between a poured object's main axis and the
+            vertical anywhere on its lift and transport (upright up to the pre-pour pose).
+        prepour_tilt_deg: Angle [deg] of the poured object's main axis from the vertical at the
+            pre-pour pose, where the transport ends and the tilt into the pouring pose begins,
+            leaning the way it pours; at most transport_cone_deg.
+        tilt_clearance_m: Height [m] of the poured object over the receiver's rim and over the
+            table while it tilts into the pouring pose (:func:`~graspbench.tasks.pour.tilt_path`).
         return_home: Plan the final motion back to the home configuration.
     """
 
@@ -47,23 +65,44 @@ class PlannerConfig:
     simplify_checks: int = 2000
     simplify_time_s: float = 10.0
     resolution: float = 0.005
-    validate_step_rad: float = 0.02
+    replan_resolution: float = 0.0014
+    path_step_rad: float = 0.02
+    validate_step_m: float = 0.001
     pregrasp_distance: float = 0.10
     lift_height: float = 0.10
     psi_step_deg: float = 10.0
     max_goal_configs: int = 8
-    pour_tilt_deg: float = 0.0
+    straight_step_m: float = 0.005
+    straight_step_deg: float = 2.0
+    straight_tolerance_m: float = 0.005
+    straight_max_joint_step_rad: float = 0.3
+    transport_cone_deg: float = 30.0
+    prepour_tilt_deg: float = 25.0
+    tilt_clearance_m: float = 0.01
     return_home: bool = True
 
     def __post_init__(self) -> None:
         planners = known_planners()
         if not isinstance(self.name, str) or self.name.lower() not in {p.lower() for p in planners}:
             raise UnknownNameError("planner", self.name, planners)
-        for name in ("time_limit_s", "simplify_time_s", "resolution", "validate_step_rad", "psi_step_deg"):
+        for name in _POSITIVE:
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"planner.{name} must be positive, got {v}")
-        for name in ("pregrasp_distance", "lift_height", "pour_tilt_deg"):
+        for name in ("resolution", "replan_resolution"):
+            v = getattr(self, name)
+            if not v < 1:
+                raise ConfigError(f"planner.{name} must be a fraction in (0, 1), got {v}")
+        if not (np.isfinite(self.transport_cone_deg) and 0 < self.transport_cone_deg <= 180):
+            raise ConfigError(
+                f"planner.transport_cone_deg must be in (0, 180], got {self.transport_cone_deg}"
+            )
+        if not (0 <= self.prepour_tilt_deg <= self.transport_cone_deg):
+            raise ConfigError(
+                f"planner.prepour_tilt_deg must be in [0, transport_cone_deg = {self.transport_cone_deg}], "
+                f"got {self.prepour_tilt_deg}"
+            )
+        for name in ("pregrasp_distance", "lift_height", "tilt_clearance_m"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ConfigError(f"planner.{name} must be non-negative, got {v}")
@@ -78,6 +117,22 @@ class PlannerConfig:
     def ompl_name(self) -> str:
         """The OMPL class name of ``name`` (which is matched case-insensitively)."""
         return {p.lower(): p for p in known_planners()}[self.name.lower()]
+
+
+_POSITIVE = (
+    "time_limit_s",
+    "simplify_time_s",
+    "resolution",
+    "replan_resolution",
+    "path_step_rad",
+    "validate_step_m",
+    "psi_step_deg",
+    "straight_step_m",
+    "straight_step_deg",
+    "straight_tolerance_m",
+    "straight_max_joint_step_rad",
+)
+"""Settings that must be positive (finite)."""
 
 
 def known_planners() -> tuple[str, ...]:

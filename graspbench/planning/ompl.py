@@ -5,19 +5,22 @@ limits, given a validity check of single configurations. The sequence of one cal
 
 1. Inputs are validated (planner name, shapes, finiteness, limits, budgets).
 2. Start and goal are checked; an invalid one ends the call (``invalid_start`` / ``invalid_goal``).
-3. Fast path: if the straight segment start → goal is free when checked every ``validate_step_rad``
-   (the fine resolution of step 6), it is returned directly. Most short tabletop segments end here.
+3. Fast path: if the straight segment start → goal is free when checked at the samples of step 6,
+   it is returned directly. Most short tabletop segments end here.
 4. Otherwise OMPL plans in a real-vector space with the joint limits as bounds. Only an exact solution
    counts. Planning stops at the first exact solution unless ``optimize=True`` (then anytime planners
    refine until the budget ends), or when ``time_limit_s`` or the optional ``max_checks`` budget runs out.
 5. The path is shortcut by OMPL's simplifier, stopped by a budget of validity checks
    (``simplify_checks``) so that the result depends on the seed, not on the clock;
    ``simplify_time_s`` is only a safety cap.
-6. The result is densified so that no joint moves more than ``validate_step_rad`` between rows and every
-   row is re-checked (batched with ``free_mask`` if given). OMPL's motion checks sample a segment at a
-   resolution relative to the space's extent and can step over thin obstacles; a path that fails here
-   is never reported as a success. If only the simplified path fails, the unsimplified planner path is
-   tried before the query is rejected with ``invalid_path``.
+6. The result is densified so that no joint moves more than ``validate_step_rad`` between rows, and
+   the path through those rows (linear in between) is re-checked (batched with ``free_mask`` if
+   given): at every row, or, with ``densify_path``, at the samples that function gives (such as
+   :meth:`graspbench.robot.motion_bound.MotionBound.densify_cartesian`, whose samples no robot
+   point moves more than a millimetre between). OMPL's motion checks sample a segment at a
+   resolution relative to the space's extent and can step over thin obstacles; a path that fails
+   here is never reported as a success. If only the simplified path fails, the unsimplified
+   planner path is tried before the query is rejected with ``invalid_path``.
 
 Determinism: OMPL draws the seed of every random generator it creates from one global seed sequence.
 :func:`plan` resets that sequence (``ou.RNG.setSeed``) right before it creates the state space and
@@ -371,6 +374,7 @@ def plan(
     max_checks: int | None = None,
     optimize: bool = False,
     simplify_checks: int = 4000,
+    densify_path: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> PlanResult:
     """Plan a collision-free joint path from ``q_start`` to ``q_goal`` (see the module docstring).
 
@@ -393,6 +397,9 @@ def plan(
             limit used together with ``time_limit_s``. Not available for PRM and PRMstar.
         optimize: If True, optimizing planners refine their path until the budget ends; if False every
             planner stops at its first exact solution.
+        densify_path: Optional samples of a path at which it is checked: (n, dof) rows → (m, dof)
+            rows of the same piecewise-linear path, its first and last rows the path's; every row
+            is checked if omitted.
 
     Returns:
         The :class:`PlanResult`; ``path`` is densified at ``validate_step_rad``.
@@ -425,8 +432,14 @@ def plan(
     if not checker.one(qg):
         return result(False, None, "invalid_goal")
 
+    def valid(path: np.ndarray) -> bool:
+        # The rows first: a blocked path usually fails there, before its many finer samples.
+        if not checker.all_free(path[1:-1]):
+            return False
+        return densify_path is None or checker.all_free(np.asarray(densify_path(path), dtype=float)[1:-1])
+
     line = densify(np.stack([qs, qg]), validate_step_rad)
-    if checker.all_free(line[1:-1]):
+    if valid(line):
         return result(True, line, "")
 
     candidates, reason = _solve(
@@ -449,6 +462,6 @@ def plan(
     for vertices in candidates:
         vertices[0], vertices[-1] = qs, qg
         dense = densify(vertices, validate_step_rad)
-        if checker.all_free(dense[1:-1]):
+        if valid(dense):
             return result(True, dense, "")
     return result(False, None, "invalid_path")

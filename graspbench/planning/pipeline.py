@@ -2,18 +2,35 @@
 
 Pick-and-place: home → pre-grasp (OMPL) → approach (straight) → close → lift (straight, held) →
 transport (OMPL, held) → pre-place → place (straight, held) → release → retreat (straight) →
-home (OMPL). Pouring: home → pre-grasp → approach → close → lift → transport to the pouring pose
-(OMPL, held) → [tilt further and back (straight, held), optional] → home (OMPL, held).
+home (OMPL). Pouring: home → pre-grasp → approach → close → lift → transport to the pre-pour
+pose (OMPL, held, the poured object upright) → tilt into the pouring pose (straight, held) →
+untilt (the tilt backwards) → home (OMPL, held).
 
-"Straight" segments interpolate in joint space between IK solutions of nearby hand poses chosen
-in the same global configuration; they are checked densely and, should they collide, planned
-with OMPL instead. Goal configurations are chosen among the enumerated analytic IK solutions that
-are collision-free (nearest, in joint space, to the configuration the arm comes from).
+"Straight" segments are straight in Cartesian space (:mod:`~graspbench.planning.cartesian`): the
+grasp-site pose is interpolated along the line (the tilt: turned about the poured object's lip,
+:func:`~graspbench.tasks.pour.tilt_path`), solved by the analytic IK pose by pose on one IK
+branch, and rejected when a joint jumps or the grasp point of the validated path leaves the line
+by more than ``straight_tolerance_m``; a segment that fails is tried again with the elbow
+swinging along it (:data:`PSI_DRIFTS`), and a stage then tries its next stand-off or goal
+configuration. Goal configurations are chosen among the enumerated analytic IK solutions that
+are collision-free (nearest, in joint space, to the configuration the arm comes from; for the
+tilt, nearest on each IK branch in turn). The tilt keeps the poured object and the hand around it
+``tilt_clearance_m`` over the receiver and the table. The way home after a pour is not held
+upright: the content is poured, and at home a side-grasped object lies on its side.
+
+Validation: every path, straight or planned, is checked at the samples of
+:meth:`~graspbench.robot.motion_bound.MotionBound.densify_cartesian` (no point of the robot, nor
+of the object it holds, moves more than ``validate_step_m`` between two of them), in the state of
+its segment. While a poured object is lifted and carried, its main axis also stays within
+``transport_cone_deg`` of the vertical: a validity constraint of those configurations, in OMPL's
+state checks as in the dense validation.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -22,10 +39,13 @@ import numpy.typing as npt
 
 from graspbench import spatial
 from graspbench.errors import ConfigError
+from graspbench.planning.cartesian import follow_poses, line_poses, polyline_distance
 from graspbench.planning.config import PlannerConfig
 from graspbench.planning.ompl import densify, plan
 from graspbench.robot.arm import Arm
 from graspbench.robot.ik_srs import psi_grid
+from graspbench.robot.motion_bound import MotionBound
+from graspbench.tasks.pour import PourGeometry, tilt_path
 from graspbench.vocabulary import SEGMENTS, TASKS, failure_reason
 from graspbench.world.collision import CollisionChecker
 
@@ -38,9 +58,11 @@ class Segment:
 
     Attributes:
         name: Segment name (:data:`~graspbench.vocabulary.SEGMENTS`: reach, approach, lift, ...).
-        path: (n, 7) dense joint path [rad].
+        path: (n, 7) joint path [rad], linear in joint space between its rows (no joint moves more
+            than ``path_step_rad`` from one row to the next).
         held: Whether the object was held during the segment.
-        planned: True if OMPL planned it, False for a straight joint-space interpolation.
+        planned: True if OMPL planned it, False for a straight segment (Cartesian, or the straight
+            joint-space line of a segment OMPL did not need to plan).
         time_s: Wall time spent on it [s].
     """
 
@@ -104,6 +126,14 @@ _OMPL_REASONS = {
 }
 """Failure reason of a segment for each reason :func:`~graspbench.planning.ompl.plan` gives."""
 
+PSI_DRIFTS = tuple(float(a) for a in np.deg2rad([15.0, -15.0, 30.0, -30.0]))
+"""Swings of the elbow (arm angle [rad]) along a straight segment tried when the free one fails."""
+
+REJECTIONS = ("no_ik", "jump", "off_line", "collision")
+"""Why a straight segment is rejected (keys of :attr:`TaskPlanner.rejections`, with the segment):
+a pose without IK solution, a joint jump (IK branch change), the grasp point off the line, a
+collision (or the cone constraint) on the validated path."""
+
 
 def hand_path_length(arm: Arm, path: npt.ArrayLike) -> float:
     """Length [m] of the polyline of grasp-site positions along a dense joint path."""
@@ -112,6 +142,15 @@ def hand_path_length(arm: Arm, path: npt.ArrayLike) -> float:
         return 0.0
     p = arm.fk_analytic(P)[:, :3, 3]
     return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+
+
+@dataclass(frozen=True)
+class _Cone:
+    """The upright constraint of a held poured object: its axis ``axis_hand`` (in the grasp-site
+    frame) within the angle whose cosine is ``cos_max`` of the world's vertical."""
+
+    axis_hand: np.ndarray
+    cos_max: float
 
 
 class TaskPlanner:
@@ -123,6 +162,10 @@ class TaskPlanner:
             placement, held state; the caller resets it per trial).
         cfg: Planner settings.
         q_home: Home configuration (7,) [rad] where every task starts and ends.
+
+    Attributes:
+        rejections: Straight segments rejected so far, by ``(segment, why)`` (:data:`REJECTIONS`);
+            diagnostics only, never part of an outcome.
     """
 
     def __init__(
@@ -136,11 +179,116 @@ class TaskPlanner:
         self.psi = psi_grid(np.deg2rad(cfg.psi_step_deg))
         self.bounds = arm.joint_limits
         self._planner_name = cfg.ompl_name
-        extent = float(np.linalg.norm(np.diff(self.bounds, axis=1)))
-        self._extent = extent
-        self._resolution = cfg.resolution
+        self.rejections: Counter[tuple[str, str]] = Counter()
+        self._bound_free: MotionBound | None = None
+        self._bound_held: MotionBound | None = None
+        self._held_key = b""  # the grasp and preshape _bound_held was built for
+        self._bound: MotionBound | None = None
+        self._cone: _Cone | None = None
+        self._pour_geometry: PourGeometry | None = None
 
-    # ------------------------------------------------------------------ helpers
+    # ------------------------------------------------------------------ validity
+    def hold(self, T_object_hand: npt.ArrayLike | None = None, upright: bool = False) -> None:
+        """Put the world and the validation in the state of a segment.
+
+        Args:
+            T_object_hand: The grasp of the held object; ``None``: nothing held (the object stays
+                where the world has it).
+            upright: Hold the object upright: its main axis within ``transport_cone_deg`` of the
+                vertical is then part of every validity check.
+
+        The validation bounds the motion of the robot alone (built once, nothing held) or of the
+        robot and the held object at this grasp (built after
+        :meth:`~graspbench.world.scene.World.attach`, whose geoms it then includes).
+        """
+        w = self.world
+        if T_object_hand is None:
+            w.detach()
+            self._cone = None
+            if self._bound_free is None:
+                self._bound_free = MotionBound(w.model)
+            self._bound = self._bound_free
+            return
+        T_oh = spatial.validate_T(T_object_hand, "T_object_hand")
+        w.attach(T_oh)
+        key = T_oh.tobytes() + w.q_hand.tobytes()
+        if self._held_key != key:
+            self._bound_held, self._held_key = MotionBound(w.model), key
+        self._bound = self._bound_held
+        cos_max = float(np.cos(np.deg2rad(self.cfg.transport_cone_deg)))
+        self._cone = _Cone(T_oh[:3, :3].T[:, 2].copy(), cos_max) if upright else None
+
+    def validation_samples(self, path: npt.ArrayLike) -> np.ndarray:
+        """Samples of a joint path (linear between its rows) at which it is validated.
+
+        No point of the robot, nor of the object it holds (see :meth:`hold`), moves more than
+        ``validate_step_m`` between two samples
+        (:meth:`~graspbench.robot.motion_bound.MotionBound.densify_cartesian`).
+        """
+        if self._bound is None:
+            self.hold(None)
+        assert self._bound is not None
+        return self._bound.densify_cartesian(path, self.cfg.validate_step_m)
+
+    def _cone_mask(self, Q: np.ndarray) -> np.ndarray:
+        """(n,) True where the held poured object's axis is within the cone (all True without one)."""
+        if self._cone is None:
+            return np.ones(Q.shape[0], dtype=bool)
+        R = self.arm.fk_analytic(Q)[:, :3, :3]
+        return R[:, 2, :] @ self._cone.axis_hand >= self._cone.cos_max
+
+    def free_mask(self, Q: npt.ArrayLike) -> np.ndarray:
+        """(n,) True where configurations (n, 7) [rad] are valid: collision-free (and upright)."""
+        Q = np.asarray(Q, dtype=float)
+        cone = self._cone_mask(Q)
+        out = np.zeros(Q.shape[0], dtype=bool)
+        if cone.any():
+            out[cone] = self.checker.free_mask(Q[cone])
+        return out
+
+    def is_valid(self, q: npt.ArrayLike) -> bool:
+        """Whether one configuration (7,) [rad] is valid: collision-free (and upright)."""
+        if not self.checker.is_free(q):
+            return False
+        if self._cone is None:
+            return True
+        # is_free leaves the world's data at q's kinematics: the grasp site's orientation is there.
+        w = self.world
+        R = w.data.site_xmat[w.grasp_site_id].reshape(3, 3)
+        return bool(R[2] @ self._cone.axis_hand >= self._cone.cos_max)
+
+    def path_is_valid(self, path: npt.ArrayLike) -> bool:
+        """Whether a joint path (linear between its rows) is within the limits and valid at every
+        validation sample (:meth:`validation_samples`) in the current state (:meth:`hold`)."""
+        P = np.asarray(path, dtype=float)
+        lo, hi = self.bounds[:, 0], self.bounds[:, 1]
+        if not bool(np.all((P >= lo) & (P <= hi))):
+            return False
+        return bool(np.all(self.free_mask(self.validation_samples(P))))
+
+    def _hand_points(self, q: np.ndarray) -> np.ndarray:
+        """Points (n, 3) [m] on the boxes bounding the hand's collision geoms, in the grasp-site frame.
+
+        A grid on each box's faces, no coarser than the outline of the poured object; read at
+        configuration q with the world's current finger preshape (the hand is rigid while it holds
+        the object, so any q gives the same points).
+        """
+        w, m, d = self.world, self.world.model, self.world.data
+        self.checker.is_free(q)  # leaves d at q's kinematics
+        R_s, p_s = d.site_xmat[w.grasp_site_id].reshape(3, 3), d.site_xpos[w.grasp_site_id]
+        out = []
+        for g in range(m.ngeom):
+            b = int(m.geom_bodyid[g])
+            collides = bool(m.geom_contype[g] or m.geom_conaffinity[g])
+            if b not in w.hand_body_ids or b == w.held_body_id or not collides:
+                continue
+            centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
+            local = centre + _box_surface(half, _HAND_POINT_SPACING)
+            world = local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+            out.append((world - p_s) @ R_s)
+        return np.vstack(out) if out else np.zeros((0, 3))
+
+    # ------------------------------------------------------------------ segments
     @staticmethod
     def _nearest(Q: np.ndarray, q: np.ndarray, k: int) -> np.ndarray:
         if Q.shape[0] == 0:
@@ -148,18 +296,16 @@ class TaskPlanner:
         d = np.max(np.abs(Q - q), axis=1)
         return Q[np.argsort(d, kind="stable")[:k]]
 
-    def _straight_ok(self, qa: np.ndarray, qb: np.ndarray) -> np.ndarray | None:
-        path = densify(np.stack([qa, qb]), self.cfg.validate_step_rad)
-        return path if bool(np.all(self.checker.free_mask(path))) else None
-
     def _plan_segment(self, name: str, qa: np.ndarray, qb: np.ndarray, seed: int) -> np.ndarray:
-        # OMPL checks motions at its own (coarser) resolution; every path is then re-checked at
-        # validate_step_rad. A path that fails that check is planned again with OMPL's motion
-        # checks as fine as the re-check, so that what OMPL accepts also passes.
-        fine = self.cfg.validate_step_rad / self._extent
-        for resolution in (self._resolution, fine) if fine < self._resolution else (self._resolution,):
+        # OMPL checks motions at its own (coarser) resolution; every path is then re-checked at the
+        # Cartesian validation samples. A path that fails that check is planned again with OMPL's
+        # motion checks at replan_resolution, so that what OMPL accepts is more likely to pass.
+        resolutions = [self.cfg.resolution]
+        if self.cfg.replan_resolution < self.cfg.resolution:
+            resolutions.append(self.cfg.replan_resolution)
+        for resolution in resolutions:
             res = plan(
-                self.checker.is_free,
+                self.is_valid,
                 qa,
                 qb,
                 self.bounds,
@@ -170,10 +316,11 @@ class TaskPlanner:
                 simplify=self.cfg.simplify,
                 simplify_time_s=self.cfg.simplify_time_s,
                 simplify_checks=self.cfg.simplify_checks,
-                validate_step_rad=self.cfg.validate_step_rad,
-                free_mask=self.checker.free_mask,
+                validate_step_rad=self.cfg.path_step_rad,
+                free_mask=self.free_mask,
                 # PRM and PRMstar search in a second thread and take no check budget.
                 max_checks=None if self._planner_name in ("PRM", "PRMstar") else self.cfg.max_checks,
+                densify_path=self.validation_samples,
             )
             if res.success or res.reason != "invalid_path":
                 break
@@ -182,11 +329,68 @@ class TaskPlanner:
         return res.path
 
     def _link(self, name: str, qa: np.ndarray, qb: np.ndarray, seed: int) -> tuple[np.ndarray, bool]:
-        """A straight segment if free, else an OMPL plan."""
-        path = self._straight_ok(qa, qb)
-        if path is not None:
-            return path, False
-        return self._plan_segment(name, qa, qb, seed), True
+        """The straight joint-space line if it is valid, else an OMPL plan (the line is tried first
+        by :func:`~graspbench.planning.ompl.plan`); and whether OMPL planned it."""
+        path = self._plan_segment(name, qa, qb, seed)
+        line = densify(np.stack([qa, qb]), self.cfg.path_step_rad)
+        return path, not (path.shape == line.shape and np.array_equal(path, line))
+
+    def _straight(self, name: str, q_from: np.ndarray, poses: np.ndarray) -> np.ndarray | None:
+        """The valid straight (Cartesian) segment from ``q_from`` (at ``poses[0]``) through ``poses``.
+
+        The arm angle is first left free (each pose's solution nearest to the previous one); if
+        that path is not valid, the elbow is led to swing by each of :data:`PSI_DRIFTS` along
+        the segment in turn (the hand's path is the same: only the arm's redundancy changes).
+
+        Returns:
+            The joint path (rows no farther apart than ``path_step_rad``), from ``q_from``; ``None``
+            (counted in :attr:`rejections`, by the first attempt's cause) if every attempt has a
+            pose without IK solution, a joint jump, the grasp point off the poses' polyline or a
+            collision.
+        """
+        why = ""
+        for drift in (None, *PSI_DRIFTS):
+            path, cause = self._straight_once(q_from, poses, drift)
+            if path is not None:
+                return path
+            why = why or cause
+        self.rejections[(name, why)] += 1
+        return None
+
+    def _straight_once(
+        self, q_from: np.ndarray, poses: np.ndarray, drift: float | None
+    ) -> tuple[np.ndarray | None, str]:
+        cfg = self.cfg
+        waypoints = follow_poses(self.arm, q_from, poses, np.inf, psi_drift=drift)
+        if waypoints is None:
+            return None, "no_ik"
+        jump = float(np.max(np.abs(np.diff(waypoints, axis=0)))) if waypoints.shape[0] > 1 else 0.0
+        if jump > cfg.straight_max_joint_step_rad:
+            return None, "jump"
+        path = densify(waypoints, cfg.path_step_rad)
+        lo, hi = self.bounds[:, 0], self.bounds[:, 1]
+        if not bool(np.all((path >= lo) & (path <= hi))):
+            return None, "no_ik"
+        if not bool(np.all(self.free_mask(path))):  # the rows first: a collision is usually there
+            return None, "collision"
+        S = self.validation_samples(path)
+        off = polyline_distance(self.arm.fk_analytic(S)[:, :3, 3], poses[:, :3, 3])
+        if off.max() > cfg.straight_tolerance_m:
+            return None, "off_line"
+        if not bool(np.all(self.free_mask(S))):
+            return None, "collision"
+        return path, ""
+
+    def _line(
+        self, name: str, q_from: np.ndarray, T_from: np.ndarray, targets: list[np.ndarray]
+    ) -> np.ndarray | None:
+        """The first valid straight segment from ``q_from`` (at ``T_from``) to one of ``targets``."""
+        for T in targets:
+            poses = line_poses(T_from, T, self.cfg.straight_step_m, self.cfg.straight_step_deg)
+            path = self._straight(name, q_from, poses)
+            if path is not None:
+                return path
+        return None
 
     def _nearest_free(self, T: np.ndarray, q_ref: np.ndarray, k: int) -> np.ndarray:
         """Up to k collision-free IK solutions of pose T, nearest to q_ref first (checked lazily)."""
@@ -200,25 +404,28 @@ class TaskPlanner:
                 break
         return np.asarray(out[:k]).reshape(-1, 7)
 
-    def _near_pose_config(self, T: np.ndarray, q_ref: np.ndarray) -> list[np.ndarray]:
-        """Free IK solutions of pose T, nearest to q_ref first (a few)."""
-        return list(self._nearest_free(T, q_ref, 3))
+    def _goal_configs(self, T_hand: np.ndarray, q_from: np.ndarray) -> np.ndarray:
+        return self._nearest_free(T_hand, q_from, self.cfg.max_goal_configs)
 
-    def _straight_to_pose(
-        self, q: np.ndarray, poses: list[np.ndarray], into: bool = False
-    ) -> np.ndarray | None:
-        """The first free straight joint path between ``q`` and an IK solution of one of ``poses``.
+    def _branch_configs(self, T_hand: np.ndarray, q_from: np.ndarray) -> np.ndarray:
+        """Collision-free IK solutions of a pose on different IK branches, nearest to q_from first.
 
-        The poses are tried in order (e.g. a stand-off, then shorter ones) and each pose's free
-        solutions nearest to ``q`` first. The path runs from ``q`` to the solution, or from the
-        solution into ``q`` when ``into`` is set; ``None`` if no pose gives a free one.
+        The nearest solution of each of the 8 global configurations, then the second nearest of
+        each, ...: a motion whose joints run into a limit on one branch (a wrist turning far) may
+        run free on another. At most ``max_goal_configs`` of them.
         """
-        for T in poses:
-            for q_other in self._near_pose_config(T, q):
-                path = self._straight_ok(q_other, q) if into else self._straight_ok(q, q_other)
-                if path is not None:
-                    return path
-        return None
+        res = self.arm.ik_batch(T_hand, self.psi)
+        ok = res.ok[0]
+        Q, branch = res.q[0][ok], (np.arange(ok.size) % 8)[ok]
+        free = self.checker.free_mask(Q) if Q.shape[0] else np.zeros(0, dtype=bool)
+        Q, branch = Q[free], branch[free]
+        d = np.max(np.abs(Q - q_from), axis=1)
+        order = np.lexsort((d, branch))  # by branch, nearest first within each
+        rank = np.empty(order.size, dtype=int)
+        starts = np.searchsorted(branch[order], np.arange(8))
+        rank[order] = np.arange(order.size) - starts[branch[order]]
+        pick = np.lexsort((d, rank))[: self.cfg.max_goal_configs]  # round robin over branches
+        return Q[pick].reshape(-1, 7)
 
     # ------------------------------------------------------------------ the task
     def plan_task(
@@ -252,7 +459,7 @@ class TaskPlanner:
         w = self.world
         T_s = np.asarray(T_world_start, dtype=float)
         T_oh = np.asarray(T_object_hand, dtype=float)
-        w.detach()
+        self.hold(None)
         w.set_object_pose(T_s)
         w.set_hand(preshape)
         clock = [time.perf_counter()]
@@ -283,8 +490,9 @@ class TaskPlanner:
             approach = None
             for back in backs:
                 for q_g in Qg:
-                    approach = self._straight_to_pose(q_g, [T_grasp @ back], into=True)
-                    if approach is not None:
+                    out = self._line("approach", q_g, T_grasp, [T_grasp @ back])
+                    if out is not None:
+                        approach = out[::-1].copy()
                         break
                 if approach is not None:
                     break
@@ -296,8 +504,8 @@ class TaskPlanner:
             add("reach", reach, False, planned)
             add("approach", approach, False, False)
             # --- close and lift.
-            w.attach(T_oh)
-            lift_path = self._straight_to_pose(q_g, [up @ T_grasp for up in ups])
+            self.hold(T_oh, upright=task == "pour")
+            lift_path = self._line("lift", q_g, T_grasp, [up @ T_grasp for up in ups])
             if lift_path is None:
                 raise _Fail("no_ik_lift")
             q_lift = lift_path[-1]
@@ -307,7 +515,7 @@ class TaskPlanner:
             else:
                 self._pour(T_g, T_oh, q_lift, seed, add, lap)
         except _Fail as f:
-            w.detach()
+            self.hold(None)
             return Outcome(
                 success=False,
                 failure_reason=f.reason,
@@ -316,7 +524,7 @@ class TaskPlanner:
                 segment_times_s=times,
                 n_checks=self.checker.n_checks - n0,
             )
-        w.detach()
+        self.hold(None)
         path = np.concatenate([s.path for s in segments])
         return Outcome(
             success=True,
@@ -327,9 +535,6 @@ class TaskPlanner:
             n_checks=self.checker.n_checks - n0,
             segments=tuple(segments),
         )
-
-    def _goal_configs(self, T_hand: np.ndarray, q_from: np.ndarray) -> np.ndarray:
-        return self._nearest_free(T_hand, q_from, self.cfg.max_goal_configs)
 
     def _place(
         self,
@@ -348,17 +553,17 @@ class TaskPlanner:
         stage = "no_ik_goal"  # the furthest stage reached names the failure
         for q_p in self._goal_configs(T_place, q_lift):
             stage = max(stage, "no_ik_preplace", key=_STAGES.index)
-            lower = self._straight_to_pose(q_p, [up @ T_place for up in ups], into=True)
-            if lower is None:
+            rise = self._line("place", q_p, T_place, [up @ T_place for up in ups])
+            if rise is None:
                 continue
             stage = max(stage, "no_ik_retreat", key=_STAGES.index)
             # Release and check the retreat with the object standing at the goal.
-            w.detach()
+            self.hold(None)
             w.set_object_pose(T_g)
-            retreat = self._straight_to_pose(q_p, [T_place @ back for back in backs])
-            w.attach(T_oh)
+            retreat = self._line("retreat", q_p, T_place, [T_place @ back for back in backs])
+            self.hold(T_oh)
             if retreat is not None:
-                chosen = (lower, retreat)
+                chosen = (rise[::-1].copy(), retreat)
                 break
         if chosen is None:
             raise _Fail(stage)
@@ -368,7 +573,7 @@ class TaskPlanner:
         transport, planned = self._link("transport", q_lift, q_pp, seed + 1)
         add("transport", transport, True, planned)
         add("place", lower, True, False)
-        w.detach()
+        self.hold(None)
         w.set_object_pose(T_g)
         add("retreat", retreat, False, False)
         if self.cfg.return_home:
@@ -384,37 +589,48 @@ class TaskPlanner:
         add: Callable[[str, np.ndarray, bool, bool], None],
         lap: Callable[[str], float],
     ) -> None:
-        T_pour = T_g @ T_oh
-        # Tilt further about the horizontal axis through the opening, normal to the main axis.
-        opening = T_g[:3, :3] @ np.array([0.0, 0.0, self.world.object_model.height]) + T_g[:3, 3]
-        axis = np.cross(T_g[:3, 2], [0.0, 0.0, 1.0])
-        n = np.linalg.norm(axis)
-        axis = axis / n if n > 1e-9 else T_g[:3, 1]
-        a = np.deg2rad(self.cfg.pour_tilt_deg)
-        R = _axis_angle(axis, -a)  # lowers the opening
-        T_tilt = (
-            spatial.translation(opening) @ spatial.make_T(R, [0.0, 0.0, 0.0]) @ spatial.translation(-opening)
+        w = self.world
+        if w.receiver_model is None:
+            raise ConfigError("a pour needs a world with a receiver")
+        if self._pour_geometry is None:
+            self._pour_geometry = PourGeometry.of(w.object_model, w.receiver_model)
+        p_receiver = w.data.mocap_pos[w.receiver_mocap].copy()
+        # The tilt from upright above the receiver into the pouring pose, keeping the object and
+        # the hand around it clear of the receiver and the table, as hand poses traced backwards
+        # from each goal configuration (the IK branch at the pouring pose is kept).
+        hand = self._hand_points(q_lift)
+        outline = np.vstack([self._pour_geometry.outline, hand @ T_oh[:3, :3].T + T_oh[:3, 3]])
+        T_objects = tilt_path(
+            T_g,
+            dataclasses.replace(self._pour_geometry, outline=outline),
+            p_receiver,
+            self.cfg.tilt_clearance_m,
+            self.cfg.straight_step_m,
+            self.cfg.straight_step_deg,
+            self.cfg.prepour_tilt_deg,
         )
-        chosen: tuple[np.ndarray, np.ndarray | None] | None = None
-        for q_p in self._goal_configs(T_pour, q_lift):
-            if a <= 0:
-                chosen = (q_p, None)
+        poses_back = (T_objects @ T_oh)[::-1]
+        self.hold(T_oh)  # the tilt leaves the cone by design
+        tilt = None
+        goals = self._branch_configs(poses_back[0], q_lift)
+        for q_p in goals:
+            back = self._straight("tilt", q_p, poses_back)
+            if back is not None:
+                tilt = back[::-1].copy()
                 break
-            tilt = self._straight_to_pose(q_p, [T_tilt @ T_pour])
-            if tilt is not None:
-                chosen = (q_p, tilt)
-                break
-        if chosen is None:
-            raise _Fail("no_ik_goal")
-        q_p, tilt = chosen
+        if tilt is None:
+            raise _Fail("no_ik_goal" if goals.shape[0] == 0 else "no_ik_tilt")
         lap("choose_goal")
-        transport, planned = self._link("transport", q_lift, q_p, seed + 1)
+        self.hold(T_oh, upright=True)
+        transport, planned = self._link("transport", q_lift, tilt[0], seed + 1)
         add("transport", transport, True, planned)
-        if tilt is not None:
-            add("tilt", tilt, True, False)
-            add("untilt", tilt[::-1].copy(), True, False)
+        self.hold(T_oh)
+        add("tilt", tilt, True, False)
+        add("untilt", tilt[::-1].copy(), True, False)
         if self.cfg.return_home:
-            home, planned = self._link("return", q_p, self.q_home, seed + 2)
+            # The content is poured: the way home is free to tip the empty container (at home the
+            # hand points down, so a side-grasped object lies on its side there).
+            home, planned = self._link("return", tilt[0], self.q_home, seed + 2)
             add("return", home, True, planned)
 
 
@@ -422,16 +638,25 @@ _STAGES = ("no_ik_goal", "no_ik_preplace", "no_ik_retreat")
 """Goal-side failure reasons of pick-and-place, in the order the stages are tried."""
 
 
+_HAND_POINT_SPACING = 0.01
+"""Spacing [m] of the points on the hand's bounding boxes that the tilt keeps clear."""
+
+
+def _box_surface(half: np.ndarray, spacing: float) -> np.ndarray:
+    """Points (n, 3) [m] of a grid no coarser than ``spacing`` [m] on the faces of a box.
+
+    Args:
+        half: Half sizes (3,) of the box, centred at the origin [m].
+        spacing: Largest distance between neighbouring grid points [m].
+    """
+    axes = [np.linspace(-h, h, max(2, int(np.ceil(2 * h / spacing)) + 1)) for h in half]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    return grid[np.any(np.isclose(np.abs(grid), half), axis=1)]
+
+
 def _fallbacks(d: float) -> list[float]:
     """A stand-off and, when it is not reachable, a half and a quarter of it [m]."""
     return [d, d / 2, d / 4] if d > 0 else [0.0]
-
-
-def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rotation matrix about a unit axis by an angle [rad] (Rodrigues)."""
-    k = np.asarray(axis, dtype=float)
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 
 def home_configuration(arm: Arm, checker: CollisionChecker, T_world_ready: npt.ArrayLike) -> np.ndarray:

@@ -6,7 +6,8 @@ Modules, each importing only those listed before it:
 - :mod:`~graspbench.report.names`: display names and the paper's order of objects and receivers.
 - :mod:`~graspbench.report.records`: records checked and normalized once; summary per condition.
 - :mod:`~graspbench.report.paired`: McNemar tests between selections on the same trials.
-- :mod:`~graspbench.report.paper`: the paper's tables I–V beside its published figures.
+- :mod:`~graspbench.report.paper`: the paper's tables I–V beside its published figures (with the
+  executed verdict beside the planned one, and tables E1, E2 of execution, when there is one).
 - :mod:`~graspbench.report.formats`: Markdown, LaTeX and long-CSV renderings of the tables.
 - :mod:`~graspbench.report.claims`: the paper's conclusions checked one by one.
 - :mod:`~graspbench.report.plots`: success and displacement / time figures.
@@ -22,9 +23,11 @@ from graspbench.report.paper import (
     load_paper_tables,
     paper_tables,
     table_all,
+    table_exec_failures,
     table_I,
     table_II,
     table_pour,
+    table_survival,
 )
 from graspbench.report.plots import plot_disp_time, plot_success_by_object
 from graspbench.report.records import Records, prepare_records, summary
@@ -53,7 +56,9 @@ __all__ = [
     "table_I",
     "table_II",
     "table_all",
+    "table_exec_failures",
     "table_pour",
+    "table_survival",
     "to_latex",
     "to_long",
     "to_markdown",

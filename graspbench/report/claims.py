@@ -11,10 +11,15 @@ Each claim is decided by a stated rule (``Claim.rule``) at significance ``alpha`
 
 Pooling is over every group of the task (all pick-and-place variants, all receivers). A claim whose
 comparisons have fewer than ``min_pairs`` paired trials is undecided (``supported = None``).
+
+Success is judged by one verdict (``verdict``): ``planned`` (the paper's: a valid plan of every
+segment) or ``executed`` (the plan run in physics held and placed or poured the object); on executed
+success the means of displacement and plan time are over the trials that succeeded in execution.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -24,7 +29,7 @@ from scipy import stats
 
 from graspbench.report.names import DASH, display_name
 from graspbench.report.paired import paired_tests
-from graspbench.report.records import GROUP_KEYS, PAIR_KEYS, Records, prepare_records
+from graspbench.report.records import GROUP_KEYS, PAIR_KEYS, VERDICTS, Records, prepare_records
 from graspbench.report.stats import wilson_interval
 
 
@@ -38,6 +43,7 @@ class Claim:
         supported: True / False, or None when there is not enough data to decide.
         evidence: The numbers behind the decision.
         rule: The decision rule applied.
+        verdict: The success it was tested on: ``planned`` or ``executed``.
     """
 
     key: str
@@ -45,6 +51,7 @@ class Claim:
     supported: bool | None
     evidence: str
     rule: str
+    verdict: str = "planned"
 
 
 @dataclass(frozen=True)
@@ -88,12 +95,12 @@ class _Success:
         )
 
 
-def _success(rec: Records, a: str, b: str, alpha: float) -> _Success | None:
-    pooled = paired_tests(rec, pairs=[(a, b)], by=())
+def _success(rec: Records, a: str, b: str, alpha: float, verdict: str) -> _Success | None:
+    pooled = paired_tests(rec, pairs=[(a, b)], by=(), verdict=verdict)
     if pooled.empty:
         return None
     row = pooled.iloc[0]
-    per = paired_tests(rec, pairs=[(a, b)], by=GROUP_KEYS)
+    per = paired_tests(rec, pairs=[(a, b)], by=GROUP_KEYS, verdict=verdict)
     b_sig = int(((per["p_value"] < alpha) & (per["b01"] > per["b10"])).sum())
     return _Success(
         a=a,
@@ -135,9 +142,9 @@ class _Metric:
         )
 
 
-def _metric(rec: Records, a: str, b: str, metric: str) -> _Metric | None:
+def _metric(rec: Records, a: str, b: str, metric: str, verdict: str) -> _Metric | None:
     df = rec.frame
-    ok = df[df["success"]]
+    ok = df[df[VERDICTS[verdict]]]
     sa, sb = ok[ok["selection"] == a], ok[ok["selection"] == b]
     if sa.empty or sb.empty:
         return None
@@ -181,18 +188,30 @@ RULE_SHORTER = (
 )
 
 
-def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int = 10) -> list[Claim]:
+def claims(
+    records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int = 10, verdict: str = "planned"
+) -> list[Claim]:
     """Check the paper's conclusions against ``records``.
 
     Args:
         records: Raw or prepared records (one row per trial × selection).
         alpha: Significance level of every test.
         min_pairs: Fewest paired trials per comparison to decide a claim.
+        verdict: The success the claims are tested on: ``planned`` or ``executed``.
 
     Returns:
         Claims C1–C9 in order (see the module docstring for the rules).
+
+    Raises:
+        ConfigError: An unknown verdict, or ``executed`` for records that were not executed.
     """
     rec = prepare_records(records)
+    rec.success(verdict)  # checks the verdict
+    out = _claims(rec, alpha, min_pairs, verdict)
+    return [dataclasses.replace(c, verdict=verdict) for c in out]
+
+
+def _claims(rec: Records, alpha: float, min_pairs: int, verdict: str) -> list[Claim]:
     pap = rec.select(task="pick_place")
     pour = rec.select(task="pour")
     beats = RULE_BEATS.format(alpha=alpha)
@@ -202,7 +221,7 @@ def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int 
 
     # C1: PaP avg >= start.
     text = "Pick-and-place: m_ag averaged over start and goal (avg) succeeds more often than at the start."
-    s = _success(pap, "avg", "start", alpha)
+    s = _success(pap, "avg", "start", alpha, verdict)
     if not _enough_success([s], min_pairs):
         out.append(_undecided("C1", text, beats, _why(["avg", "start"], min_pairs)))
     else:
@@ -211,7 +230,7 @@ def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int 
 
     # C2: PaP goal ≈ avg.
     text = "Pick-and-place: m_ag at the goal comes a close second to avg (goal ≈ avg)."
-    s = _success(pap, "goal", "avg", alpha)
+    s = _success(pap, "goal", "avg", alpha, verdict)
     if not _enough_success([s], min_pairs):
         out.append(_undecided("C2", text, same, _why(["goal", "avg"], min_pairs)))
     else:
@@ -221,7 +240,7 @@ def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int 
     # C3: PaP start lowest.
     text = "Pick-and-place: m_ag at the start gives the lowest success of the three selections."
     rule3 = f"goal and avg each: {beats}"
-    s1, s2 = _success(pap, "goal", "start", alpha), _success(pap, "avg", "start", alpha)
+    s1, s2 = _success(pap, "goal", "start", alpha, verdict), _success(pap, "avg", "start", alpha, verdict)
     if not _enough_success([s1, s2], min_pairs):
         out.append(_undecided("C3", text, rule3, _why(["start", "goal", "avg"], min_pairs)))
     else:
@@ -232,7 +251,7 @@ def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int 
     # C4: PaP best (avg) >> worst.
     text = "Pick-and-place: the grasp ranked best by the average m_ag succeeds far more often than the worst."
     rule = f"{beats}; and avg > worst in every group"
-    s = _success(pap, "avg", "worst", alpha)
+    s = _success(pap, "avg", "worst", alpha, verdict)
     if not _enough_success([s], min_pairs):
         out.append(_undecided("C4", text, rule, _why(["avg", "worst"], min_pairs)))
     else:
@@ -242,25 +261,28 @@ def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int 
 
     # C5: PaP hand displacement goal/avg < start.
     text = "Pick-and-place: the hand travels less with the goal and avg selections than with start."
-    ms = [_metric(pap, "goal", "start", "hand_disp_m"), _metric(pap, "avg", "start", "hand_disp_m")]
+    ms = [
+        _metric(pap, "goal", "start", "hand_disp_m", verdict),
+        _metric(pap, "avg", "start", "hand_disp_m", verdict),
+    ]
     out.append(_metric_claim("C5", text, ms, ["goal", "avg", "start"], shorter, alpha, min_pairs))
 
     # C6: Pour start best success.
     text = "Pouring: m_ag at the start gives the best success rate (per receiver and pooled)."
     rule6 = f"start vs goal and vs avg each: {beats}"
-    s1, s2 = _success(pour, "start", "goal", alpha), _success(pour, "start", "avg", alpha)
+    s1, s2 = _success(pour, "start", "goal", alpha, verdict), _success(pour, "start", "avg", alpha, verdict)
     if not _enough_success([s1, s2], min_pairs):
         out.append(_undecided("C6", text, rule6, _why(["start", "goal", "avg"], min_pairs)))
     else:
         assert s1 is not None and s2 is not None
         ok = _beats(s1, alpha) and _beats(s2, alpha)
-        evidence = f"{s1.text()}. {s2.text()}. {_per_receiver(pour)}"
+        evidence = f"{s1.text()}. {s2.text()}. {_per_receiver(pour, verdict)}"
         out.append(Claim("C6", text, ok, evidence, rule6))
 
     # C7: Pour start shortest disp and plan time.
     text = "Pouring: m_ag at the start gives the shortest hand displacement and plan time."
     ms = [
-        _metric(pour, "start", other, metric)
+        _metric(pour, "start", other, metric, verdict)
         for metric in ("hand_disp_m", "plan_time_s")
         for other in ("goal", "avg")
     ]
@@ -276,7 +298,7 @@ def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int 
             continue
         for sel in ("start", "goal", "avg"):
             if sel in present:
-                comparisons.append((str(task), _success(part, sel, "random", alpha)))
+                comparisons.append((str(task), _success(part, sel, "random", alpha, verdict)))
     rule = f"every task and metric selection present: {beats}"
     if not comparisons or not _enough_success([c for _, c in comparisons], min_pairs):
         out.append(_undecided("C8", text, rule, _why(["a metric selection", "random"], min_pairs)))
@@ -287,7 +309,10 @@ def claims(records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int 
 
     # C9: PaP plan time lowest for goal.
     text = "Pick-and-place: planning is fastest with m_ag measured at the goal (a small difference)."
-    ms = [_metric(pap, "goal", "start", "plan_time_s"), _metric(pap, "goal", "avg", "plan_time_s")]
+    ms = [
+        _metric(pap, "goal", "start", "plan_time_s", verdict),
+        _metric(pap, "goal", "avg", "plan_time_s", verdict),
+    ]
     out.append(_metric_claim("C9", text, ms, ["goal", "start", "avg"], shorter, alpha, min_pairs))
     return out
 
@@ -307,10 +332,10 @@ def _metric_claim(
     return Claim(key, text, all(_shorter(m, alpha) for m in done), ". ".join(m.text() for m in done), rule)
 
 
-def _per_receiver(pour: Records) -> str:
+def _per_receiver(pour: Records, verdict: str) -> str:
     parts = []
     for receiver, g in pour.frame.groupby("receiver", sort=False):
-        rates = g.groupby("selection")["success"].mean()
+        rates = g.groupby("selection")[VERDICTS[verdict]].mean()
         shown = ", ".join(f"{s} {100 * rates[s]:.1f}%" for s in ("start", "goal", "avg") if s in rates.index)
         best = all(rates.get("start", -1.0) >= rates[s] for s in ("goal", "avg") if s in rates.index)
         parts.append(f"{display_name(str(receiver))}: {shown}{' (start best)' if best else ''}")

@@ -3,7 +3,8 @@
 Every selection of a trial is planned on the same task instance, so two selections' outcomes pair up
 trial by trial (same task, variant, object, receiver, trial and seed). The exact McNemar test on those
 pairs (:func:`graspbench.report.stats.mcnemar_exact`) is far more sensitive than comparing two
-independent success rates.
+independent success rates. Success is judged by one verdict: planned (the paper's) or executed
+(the plan run in physics, for records made with ``execute=physics``).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import pandas as pd
 
 from graspbench.errors import ConfigError
 from graspbench.report.names import group_sort_key
-from graspbench.report.records import GROUP_KEYS, PAIR_KEYS, Records, prepare_records
+from graspbench.report.records import GROUP_KEYS, PAIR_KEYS, VERDICTS, Records, prepare_records
 from graspbench.report.stats import mcnemar_exact
 
 PAIRS: tuple[tuple[str, str], ...] = (
@@ -50,6 +51,7 @@ def paired_tests(
     records: pd.DataFrame | Records,
     pairs: Sequence[tuple[str, str]] = PAIRS,
     by: Sequence[str] = GROUP_KEYS,
+    verdict: str = "planned",
 ) -> pd.DataFrame:
     """Exact McNemar tests between selections on the same trials.
 
@@ -61,19 +63,25 @@ def paired_tests(
         records: Raw or prepared records.
         pairs: (a, b) selection pairs.
         by: Grouping columns, a subset of task, variant, object, receiver.
+        verdict: ``planned`` or ``executed`` (:data:`~graspbench.report.records.VERDICTS`).
 
     Returns:
         One row per group × pair present: the ``by`` columns, a, b, n_pairs, a_successes, b_successes,
         a_rate, b_rate, b01 (a failed, b succeeded), b10 (a succeeded, b failed), p_value.
 
     Raises:
-        ConfigError: ``by`` names a column that is not a group key.
+        ConfigError: ``by`` names a column that is not a group key, or the verdict is unknown or
+            absent from the records.
     """
     bad = [k for k in by if k not in GROUP_KEYS]
     if bad:
         raise ConfigError(f"cannot group paired tests by {bad}; valid keys are: {', '.join(GROUP_KEYS)}")
-    df = prepare_records(records).frame
-    wide = df.pivot_table(index=list(PAIR_KEYS), columns="selection", values="success", aggfunc="last")
+    rec = prepare_records(records)
+    rec.success(verdict)  # checks the verdict
+    df = rec.frame
+    wide = df.pivot_table(
+        index=list(PAIR_KEYS), columns="selection", values=VERDICTS[verdict], aggfunc="last"
+    )
     wide = wide.reset_index()
     groups = wide.groupby(list(by), sort=False) if len(by) else [((), wide)]
     rows: list[dict[str, Any]] = []
@@ -112,6 +120,15 @@ def paired_tests(
     return pd.DataFrame(rows)[columns]
 
 
+def _report_rows(rec: Records, verdict: str) -> pd.DataFrame:
+    per_group = paired_tests(rec, verdict=verdict)
+    pooled = paired_tests(rec, by=("task",), verdict=verdict)
+    if not pooled.empty:
+        pooled = pooled.assign(variant=POOLED, object=POOLED, receiver=POOLED)[list(per_group.columns)]
+    parts = [p for p in (per_group, pooled) if not p.empty]
+    return pd.concat(parts, ignore_index=True) if parts else per_group
+
+
 def paired_tests_report(records: pd.DataFrame | Records) -> pd.DataFrame:
     """Per-group McNemar tests followed by the tests pooled per task (variant, object, receiver ``"all"``).
 
@@ -119,12 +136,13 @@ def paired_tests_report(records: pd.DataFrame | Records) -> pd.DataFrame:
         records: Raw or prepared records.
 
     Returns:
-        The rows of :func:`paired_tests` per group, then per task.
+        The rows of :func:`paired_tests` per group, then per task, on planned success. Executed
+        records get a first column ``verdict``: these rows (``planned``), then the same on
+        executed success (``executed``).
     """
     rec = prepare_records(records)
-    per_group = paired_tests(rec)
-    pooled = paired_tests(rec, by=("task",))
-    if not pooled.empty:
-        pooled = pooled.assign(variant=POOLED, object=POOLED, receiver=POOLED)[list(per_group.columns)]
-    parts = [p for p in (per_group, pooled) if not p.empty]
-    return pd.concat(parts, ignore_index=True) if parts else per_group
+    if not rec.executed:
+        return _report_rows(rec, "planned")
+    parts = [_report_rows(rec, v).assign(verdict=v) for v in rec.verdicts]
+    out = pd.concat(parts, ignore_index=True)
+    return out[["verdict", *(c for c in out.columns if c != "verdict")]]

@@ -4,6 +4,11 @@ The published figures come from ``paper_tables.csv`` (:func:`load_paper_tables`)
 :class:`PaperTable`: display cells ("ours [Wilson 95%] (paper)") and the same numbers in long,
 machine-readable form. Beyond the paper, table S1 lists the success of every selection in every
 condition of the study (pick-and-place variants, the worst and random selections).
+
+Records made with ``execute=physics`` carry a second verdict: their success cells show planned and
+executed success side by side ("planned 84% [80–88]; executed 61% [55–67] (paper 93%)"), and two
+more tables follow: E1, the share of planned successes that survive execution per condition and
+selection, and E2, the causes of execution failure. Records without it give the tables as before.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from graspbench.report.names import (
     ordered,
 )
 from graspbench.report.records import GROUP_KEYS, Records, prepare_records
-from graspbench.vocabulary import PAPER_SELECTIONS, SELECTIONS
+from graspbench.vocabulary import EXEC_FAILURE_REASONS, PAPER_SELECTIONS, SELECTIONS, TASKS
 
 POUR_TABLES: dict[str, str] = dict(zip(RECEIVERS, ("III", "IV", "V"), strict=True))
 """The paper's pouring table of each receiver."""
@@ -44,6 +49,11 @@ BLOCKS: tuple[tuple[str, str], ...] = (
 """Metrics of the paper's tables with their column headers, in the paper's order."""
 
 MEANS_NOTE = "Hand displacement and plan time are means over successful trials."
+
+EXEC_NOTE = (
+    "Success planned (a valid plan of every segment, the paper's verdict) and executed (the plan run "
+    "in MuJoCo physics held the object and placed it, or poured its content)."
+)
 
 LONG_COLUMNS: tuple[str, ...] = (
     "table",
@@ -211,12 +221,19 @@ def _with_paper(ours: str, paper: str | None) -> str:
     return ours if paper is None else f"{ours} ({paper})"
 
 
-def _interval(row: pd.Series) -> str:
-    lo, hi = 100.0 * row["success_low"], 100.0 * row["success_high"]
+def _interval(row: pd.Series, prefix: str = "") -> str:
+    lo, hi = 100.0 * row[f"{prefix}success_low"], 100.0 * row[f"{prefix}success_high"]
     return f"[{lo:.0f}{DASH}{hi:.0f}]"
 
 
-def _success_cell(row: pd.Series, paper: pd.Series | None, as_count: bool) -> str:
+def _executed(summ: pd.DataFrame) -> bool:
+    """Whether a summary holds the executed verdict."""
+    return "exec_successes" in summ.columns
+
+
+def _success_cell(row: pd.Series, paper: pd.Series | None, as_count: bool, executed: bool = False) -> str:
+    if executed:
+        return _both_cell(row, paper, as_count)
     if as_count:
         ours = f"{int(row['successes'])}/{int(row['n'])}"
         ref = None
@@ -228,18 +245,47 @@ def _success_cell(row: pd.Series, paper: pd.Series | None, as_count: bool) -> st
     return _with_paper(ours, None if paper is None else _fmt_pct(float(paper["success"])))
 
 
+def _both_cell(row: pd.Series, paper: pd.Series | None, as_count: bool) -> str:
+    """``planned <ours>; executed <ours> (paper <figure>)``: both verdicts beside the paper's."""
+    n = int(row["n"])
+    if as_count:
+        planned = f"{int(row['successes'])}/{n}"
+        executed = f"{int(row['exec_successes'])}/{n}"
+        ref = None
+        if paper is not None:
+            trials = int(paper.get("trials", PAPER_TRIALS))
+            ref = f"{round(float(paper['success']) * trials)}/{trials}"
+    else:
+        planned = f"{_fmt_pct(row['success_rate'])} {_interval(row)}"
+        executed = f"{_fmt_pct(row['exec_success_rate'])} {_interval(row, 'exec_')}"
+        ref = None if paper is None else _fmt_pct(float(paper["success"]))
+    return _with_paper(f"planned {planned}; executed {executed}", None if ref is None else f"paper {ref}")
+
+
 def _metric_cell(row: pd.Series, paper: pd.Series | None, metric: str) -> str:
     ours = _fmt_num(float(row[f"{metric}_mean"]))
     return _with_paper(ours, None if paper is None else _fmt_num(float(paper[metric])))
 
 
-def _long_rows(table: str, row: pd.Series, paper: pd.Series | None, selection: str) -> list[dict[str, Any]]:
+def _long_rows(
+    table: str, row: pd.Series, paper: pd.Series | None, selection: str, executed: bool = False
+) -> list[dict[str, Any]]:
+    """The long rows of one table row; executed records add ``exec_success`` after ``success``."""
+    metrics = [m for m, _ in BLOCKS]
+    if executed:
+        metrics.insert(1, "exec_success")
     out = []
-    for metric, _ in BLOCKS:
-        if metric == "success":
-            ours, lo, hi = row["success_rate"], row["success_low"], row["success_high"]
+    for metric in metrics:
+        prefix = "exec_" if metric == "exec_success" else ""
+        if metric in ("success", "exec_success"):
+            ours, lo, hi = (
+                row[f"{prefix}success_rate"],
+                row[f"{prefix}success_low"],
+                row[f"{prefix}success_high"],
+            )
         else:
             ours, lo, hi = row[f"{metric}_mean"], np.nan, np.nan
+        published = "success" if metric == "exec_success" else metric  # the paper has one verdict
         out.append(
             {
                 "table": table,
@@ -254,8 +300,8 @@ def _long_rows(table: str, row: pd.Series, paper: pd.Series | None, selection: s
                 "ours_low": float(lo),
                 "ours_high": float(hi),
                 "ours_n": int(row["n"]),
-                "ours_successes": int(row["successes"]),
-                "paper": np.nan if paper is None else float(paper[metric]),
+                "ours_successes": int(row[f"{prefix}successes"]),
+                "paper": np.nan if paper is None else float(paper[published]),
                 "paper_trials": np.nan if paper is None else float(paper.get("trials", PAPER_TRIALS)),
             }
         )
@@ -272,6 +318,7 @@ def _block_table(
 ) -> PaperTable:
     """Rows = objects, column blocks Success | Hand Disp. | Plan time, each with Goal, Start, Avg."""
     selections = [s for s in PAPER_SELECTIONS if s in set(summ["selection"])]
+    executed = _executed(summ)
     objects = ordered(list(summ["object"]), object_order)
     columns = pd.MultiIndex.from_tuples(
         [(label, display_name(s)) for _, label in BLOCKS for s in selections], names=["block", "selection"]
@@ -289,8 +336,8 @@ def _block_table(
                 row = hit.iloc[0]
                 ref = paper_figure(paper, key, obj, row["receiver"], sel)
                 if metric == "success":
-                    line.append(_success_cell(row, ref, as_count))
-                    long += _long_rows(key, row, ref, sel)
+                    line.append(_success_cell(row, ref, as_count, executed))
+                    long += _long_rows(key, row, ref, sel, executed)
                 else:
                     line.append(_metric_cell(row, ref, metric))
         cells.append(line)
@@ -313,6 +360,11 @@ def _n_text(ns: Sequence[int]) -> str:
     return str(ns[0]) if len(ns) == 1 else f"{ns[0]}{DASH}{ns[-1]}"
 
 
+def _exec_note(summ: pd.DataFrame) -> str:
+    """:data:`EXEC_NOTE` and a space for a summary with the executed verdict, else nothing."""
+    return f"{EXEC_NOTE} " if _executed(summ) else ""
+
+
 def _pick_place_on_table(summ: pd.DataFrame) -> pd.DataFrame:
     return summ[(summ["task"] == "pick_place") & (summ["variant"] == "on_table")]
 
@@ -332,7 +384,7 @@ def table_I(records: pd.DataFrame | Records, paper: pd.DataFrame | None = None) 
     n = sorted(set(part["n"].astype(int)))
     caption = (
         f"Pick-and-place on the table: success rate [Wilson 95% interval] over {_n_text(n)} trials per "
-        f"object, paper's figure in parentheses (250 trials). {MEANS_NOTE}"
+        f"object, paper's figure in parentheses (250 trials). {_exec_note(summ)}{MEANS_NOTE}"
     )
     return _block_table("I", caption, part, paper, PICK_PLACE_OBJECTS, as_count=False)
 
@@ -365,11 +417,11 @@ def table_II(records: pd.DataFrame | Records, paper: pd.DataFrame | None = None)
                 continue
             row = hit.iloc[0]
             ref = paper_figure(paper, "II", obj, "", rank)
-            line = [_success_cell(row, ref, as_count=False)]
+            line = [_success_cell(row, ref, as_count=False, executed=_executed(part))]
             line += [_metric_cell(row, ref, metric) for metric, _ in BLOCKS[1:]]
             cells.append(line)
             labels.append((display_name(obj), f"{rank} ({sel})" if rank != sel else rank))
-            long += _long_rows("II", row, ref, rank)
+            long += _long_rows("II", row, ref, rank, _executed(part))
     index = pd.MultiIndex.from_tuples(labels, names=["Object", "Grasp"]) if labels else None
     frame = pd.DataFrame(cells, index=index, columns=columns)
     if not labels:
@@ -377,7 +429,7 @@ def table_II(records: pd.DataFrame | Records, paper: pd.DataFrame | None = None)
     caption = (
         "Pick-and-place on the table: grasp ranked best (ours: the avg selection) vs worst by the "
         "average m_ag; success [Wilson 95%], paper's figure in parentheses. The paper's best rows repeat "
-        f"its Table I goal column, not its avg column. {MEANS_NOTE}"
+        f"its Table I goal column, not its avg column. {_exec_note(summ)}{MEANS_NOTE}"
     )
     return PaperTable(key="II", caption=caption, cells=frame, long=long_frame(long))
 
@@ -404,7 +456,7 @@ def table_pour(
     part = summ[(summ["task"] == "pour") & (summ["receiver"] == receiver)]
     caption = (
         f"Pouring into the {display_name(receiver).lower()}: successes/trials, paper's figure in "
-        f"parentheses. {MEANS_NOTE}"
+        f"parentheses. {_exec_note(summ)}{MEANS_NOTE}"
     )
     return _block_table(POUR_TABLES[receiver], caption, part, paper, POURED_OBJECTS, as_count=True)
 
@@ -434,7 +486,14 @@ def table_all(records: pd.DataFrame | Records) -> PaperTable:
                 continue
             row = hit.iloc[0]
             counts = f"{row['successes']}/{row['n']}"
-            line.append(f"{_fmt_pct(row['success_rate'])} {_interval(row)} {counts}")
+            cell = f"{_fmt_pct(row['success_rate'])} {_interval(row)} {counts}"
+            if _executed(summ):
+                exec_counts = f"{row['exec_successes']}/{row['n']}"
+                cell = (
+                    f"planned {cell}; executed {_fmt_pct(row['exec_success_rate'])} "
+                    f"{_interval(row, 'exec_')} {exec_counts}"
+                )
+            line.append(cell)
         cells.append(line)
         labels.append((g[0], g[1], display_name(g[2]), display_name(g[3]) if g[3] else _MISSING))
     columns = pd.Index([display_name(s) for s in selections], name="selection")
@@ -446,11 +505,117 @@ def table_all(records: pd.DataFrame | Records) -> PaperTable:
         else pd.DataFrame(index=index, columns=columns)
     )
     caption = "Success of every selection in every group of this study: rate [Wilson 95%] successes/trials."
+    if _executed(summ):
+        caption += f" {EXEC_NOTE}"
     return PaperTable(key="S1", caption=caption, cells=frame, long=long_frame())
 
 
+POOLED_LABEL = "all"
+"""Object, variant and receiver label of a row pooled over a task."""
+
+
+def _groups_index(groups: Sequence[tuple[str, ...]]) -> pd.MultiIndex:
+    """Row labels (task, variant, object, receiver) in the paper's spelling; pooled labels as they are."""
+
+    def name(value: str) -> str:
+        return value if value == POOLED_LABEL else display_name(value) if value else _MISSING
+
+    labels = [(g[0], g[1], name(g[2]), name(g[3])) for g in groups]
+    return pd.MultiIndex.from_tuples(labels, names=["Task", "Variant", "Object", "Receiver"])
+
+
+def table_survival(records: pd.DataFrame | Records) -> PaperTable:
+    """Table E1: the share of planned successes that survive execution, per condition and selection.
+
+    Args:
+        records: Raw or prepared records with the executed verdict (``execute=physics``).
+
+    Returns:
+        Rows = (task, variant, object, receiver), each task's conditions followed by their pooled row;
+        one column per selection present; cells "executed/planned successes (share)". Empty for
+        records without the executed verdict.
+    """
+    rec = prepare_records(records)
+    if not rec.executed:
+        return PaperTable("E1", "", pd.DataFrame(columns=pd.Index([], name="selection")), long_frame())
+    df = rec.frame
+    selections = ordered(list(df["selection"]), SELECTIONS)
+    groups = sorted({tuple(r) for r in df[list(GROUP_KEYS)].itertuples(index=False)}, key=group_sort_key)
+    rows: list[tuple[tuple[str, ...], pd.DataFrame]] = []
+    for i, g in enumerate(groups):
+        mask = np.logical_and.reduce([(df[k] == v).to_numpy() for k, v in zip(GROUP_KEYS, g, strict=True)])
+        rows.append((g, df[mask]))
+        if i + 1 == len(groups) or groups[i + 1][0] != g[0]:  # the task's last group: its pooled row
+            rows.append(((g[0], POOLED_LABEL, POOLED_LABEL, POOLED_LABEL), df[df["task"] == g[0]]))
+    cells = []
+    for _, part in rows:
+        line = []
+        for sel in selections:
+            hit = part[part["selection"] == sel]
+            planned = int(hit["plan_success"].sum())
+            kept = int((hit["plan_success"] & hit["exec_success"]).sum())
+            line.append(_MISSING if not planned else f"{kept}/{planned} ({_fmt_pct(kept / planned)})")
+        cells.append(line)
+    index = _groups_index([g for g, _ in rows])
+    frame = pd.DataFrame(
+        cells, index=index, columns=pd.Index([display_name(s) for s in selections], name="selection")
+    )
+    caption = (
+        "Planned successes that survive execution in physics: executed successes / planned successes "
+        "(share) per condition and selection, and pooled over each task's conditions (all)."
+    )
+    return PaperTable(key="E1", caption=caption, cells=frame, long=long_frame())
+
+
+def table_exec_failures(records: pd.DataFrame | Records) -> PaperTable:
+    """Table E2: why executed plans failed, per task, reason and selection.
+
+    Args:
+        records: Raw or prepared records with the executed verdict (``execute=physics``).
+
+    Returns:
+        Rows = (task, exec_* reason), most frequent first; one column per selection present and
+        ``All``; cells "count (share of the executed plans)". Plans that failed are not executed
+        and not counted. Empty for records without the executed verdict or without such failures.
+    """
+    rec = prepare_records(records)
+    empty = PaperTable("E2", "", pd.DataFrame(columns=pd.Index([], name="selection")), long_frame())
+    if not rec.executed:
+        return empty
+    df = rec.frame[rec.frame["plan_success"]]  # the plans that were executed
+    failed = df[~df["exec_success"] & df["exec_failure_reason"].isin(EXEC_FAILURE_REASONS)]
+    if failed.empty:
+        return empty
+    selections = ordered(list(rec.frame["selection"]), SELECTIONS)
+    tasks = [t for t in TASKS if t in set(failed["task"])] + sorted(set(failed["task"]) - set(TASKS))
+    cells, labels = [], []
+    for task in tasks:
+        ran = df[df["task"] == task]
+        counts = failed[failed["task"] == task]["exec_failure_reason"].value_counts().sort_index()
+        for reason in counts.sort_values(ascending=False, kind="stable").index:
+            line = []
+            for sel in [*selections, None]:
+                runs = ran if sel is None else ran[ran["selection"] == sel]
+                hits = failed[(failed["task"] == task) & (failed["exec_failure_reason"] == reason)]
+                k = int(len(hits) if sel is None else (hits["selection"] == sel).sum())
+                line.append(f"{k} ({_fmt_pct(k / len(runs))})" if len(runs) else _MISSING)
+            cells.append(line)
+            labels.append((task, str(reason)))
+    index = pd.MultiIndex.from_tuples(labels, names=["Task", "Reason"])
+    columns = pd.Index([*(display_name(s) for s in selections), "All"], name="selection")
+    caption = (
+        "Causes of execution failure: planned successes whose execution ended in each exec_* reason, "
+        "per task and selection (All: every selection's), with their share of those planned successes."
+    )
+    return PaperTable(
+        key="E2", caption=caption, cells=pd.DataFrame(cells, index=index, columns=columns), long=long_frame()
+    )
+
+
 def paper_tables(records: pd.DataFrame | Records, paper: pd.DataFrame | None = None) -> list[PaperTable]:
-    """Tables I, II, III, IV, V (possibly empty) and the all-selections table S1, in that order.
+    """Tables I, II, III, IV, V (possibly empty) and the all-selections table S1, in that order; for
+    records with the executed verdict then E1 (survival of planned successes) and E2 (causes of
+    execution failure).
 
     Args:
         records: Raw or prepared records.
@@ -460,4 +625,7 @@ def paper_tables(records: pd.DataFrame | Records, paper: pd.DataFrame | None = N
     paper = load_paper_tables() if paper is None else paper
     out = [table_I(rec, paper), table_II(rec, paper)]
     out += [table_pour(rec, paper, r) for r in POUR_TABLES]
-    return [*out, table_all(rec)]
+    out.append(table_all(rec))
+    if rec.executed:
+        out += [table_survival(rec), table_exec_failures(rec)]
+    return out

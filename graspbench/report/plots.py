@@ -60,6 +60,9 @@ def plot_success_by_object(
 ) -> Path:
     """Success rate with Wilson 95% intervals per object and selection; one panel per task.
 
+    Planned success as filled dots; for records with the executed verdict, executed success beside
+    each as an open square of the same colour.
+
     Args:
         records: Raw or prepared records.
         path: PNG file to write.
@@ -85,9 +88,11 @@ def plot_success_by_object(
         sels = _selections(part)
         width = 0.8 / len(sels)
         n_variants = part["variant"].nunique()
-        paper_drawn = False
+        executed = "exec_successes" in part.columns
+        paper_drawn = exec_drawn = False
         for j, sel in enumerate(sels):
             x, y, lo, hi, ref = [], [], [], [], []
+            ey, elo, ehi = [], [], []
             for i, g in enumerate(groups):
                 hit = part[
                     (part["variant"] == g[1])
@@ -103,9 +108,18 @@ def plot_success_by_object(
                 lo.append(row["success_rate"] - row["success_low"])
                 hi.append(row["success_high"] - row["success_rate"])
                 ref.append(paper_value(paper, row, "success"))
-            ax.errorbar(
-                x, y, yerr=[lo, hi], fmt="o", color=COLORS.get(sel, "tab:purple"), capsize=3, label=sel
-            )
+                if executed:
+                    ey.append(row["exec_success_rate"])
+                    elo.append(row["exec_success_rate"] - row["exec_success_low"])
+                    ehi.append(row["exec_success_high"] - row["exec_success_rate"])
+            color = COLORS.get(sel, "tab:purple")
+            ax.errorbar(x, y, yerr=[lo, hi], fmt="o", color=color, capsize=3, label=sel)
+            if executed:
+                ax.errorbar(
+                    np.asarray(x) + 0.3 * width, ey, yerr=[elo, ehi], fmt="s", color=color, mfc="white",
+                    capsize=2, label=None if exec_drawn else "executed (open)",
+                )  # fmt: skip
+                exec_drawn = True
             ref_arr = np.asarray(ref, dtype=float)
             if np.isfinite(ref_arr).any():
                 ax.plot(np.asarray(x), ref_arr, label=None if paper_drawn else "paper", **PAPER_MARKER)
@@ -137,7 +151,7 @@ def plot_disp_time(records: pd.DataFrame | Records, path: Path, paper: pd.DataFr
     paper = load_paper_tables() if paper is None else paper
     rec = prepare_records(records)
     df, summ = rec.frame, rec.summary
-    ok = df[df["success"]]
+    ok = df[df["plan_success"]]
     tasks = [t for t in TASKS if t in set(df["task"])] or list(TASKS)
     metrics = [("hand_disp_m", "hand displacement [m]"), ("plan_time_s", "plan time [s]")]
     fig = Figure(figsize=(4.2 * len(tasks) + 0.5, 6.5))

@@ -5,8 +5,13 @@ only the columns of :data:`REQUIRED_COLUMNS`. :func:`prepare_records` checks and
 a :class:`Records` value, which every table, test, claim and plot takes, so a report prepares its
 records exactly once.
 
-Hand displacement and plan time are averaged over SUCCESSFUL trials only (a failed trial has no
-complete path); ``plan_time_s_mean_all`` in the summary averages plan time over all trials.
+Two verdicts (:data:`VERDICTS`): planned success (``plan_success``, the paper's) is always there;
+executed success (``exec_success``, the plan run in physics) when the records were made with
+``execute=physics`` (:attr:`Records.executed`). Records of the format before the executed verdict
+name planned success ``success``; it is read as ``plan_success``.
+
+Hand displacement and plan time are averaged over SUCCESSFUL (planned) trials only (a failed trial has
+no complete path); ``plan_time_s_mean_all`` in the summary averages plan time over all trials.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ import pandas as pd
 from graspbench.errors import ConfigError
 from graspbench.report.names import group_sort_key
 from graspbench.report.stats import wilson_interval
-from graspbench.vocabulary import KEY_COLUMNS
+from graspbench.vocabulary import KEY_COLUMNS, LEGACY_COLUMNS
 
 PAIR_KEYS: tuple[str, ...] = KEY_COLUMNS
 """Columns identifying one trial: rows of two selections with equal values are paired."""
@@ -31,13 +36,16 @@ GROUP_KEYS: tuple[str, ...] = tuple(c for c in KEY_COLUMNS if c not in ("trial",
 REQUIRED_COLUMNS: tuple[str, ...] = (
     *KEY_COLUMNS,
     "selection",
-    "success",
+    "plan_success",
     "failure_reason",
     "hand_disp_m",
     "plan_time_s",
     "rank_time_s",
 )
-"""Record columns the report reads."""
+"""Record columns the report reads (``exec_success`` and ``exec_failure_reason`` too, when present)."""
+
+VERDICTS: dict[str, str] = {"planned": "plan_success", "executed": "exec_success"}
+"""The verdicts a success can be judged by, and the record column of each."""
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
     *GROUP_KEYS,
@@ -55,7 +63,21 @@ SUMMARY_COLUMNS: tuple[str, ...] = (
     "n_errors",
     "failure_reasons",
 )
-"""Columns of :attr:`Records.summary`."""
+"""Columns of :attr:`Records.summary` (then :data:`EXEC_SUMMARY_COLUMNS` for executed records)."""
+
+EXEC_SUMMARY_COLUMNS: tuple[str, ...] = (
+    "exec_successes",
+    "exec_success_rate",
+    "exec_success_low",
+    "exec_success_high",
+    "exec_survival",
+    "exec_failure_reasons",
+    "exec_sim_s_mean",
+    "exec_wall_s_mean",
+)
+"""Columns the summary adds when the plans were executed: executed successes, their rate and Wilson
+interval, the share of planned successes that succeed in execution, the top execution failures of
+the planned successes, simulated and wall time of an execution [s]."""
 
 _NAME_COLUMNS = ("task", "variant", "object", "selection")
 _FLOAT_COLUMNS = ("hand_disp_m", "plan_time_s", "rank_time_s")
@@ -67,15 +89,26 @@ def _text(column: pd.Series) -> pd.Series:
 
 
 def _normalize(records: pd.DataFrame) -> pd.DataFrame:
-    missing = [c for c in REQUIRED_COLUMNS if c not in records.columns]
+    rename = {old: new for old, new in LEGACY_COLUMNS.items() if old in records and new not in records}
+    df = records.rename(columns=rename)
+    missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
     if missing:
         raise ConfigError(f"records lack columns {missing}; required: {', '.join(REQUIRED_COLUMNS)}")
-    df = records.copy()
+    df = df.copy()
     for col in _NAME_COLUMNS:
         df[col] = df[col].astype(str)
     df["receiver"] = _text(df["receiver"])
-    df["success"] = df["success"].fillna(False).astype(bool)
+    df["plan_success"] = df["plan_success"].astype("boolean").fillna(False).astype(bool)
     df["failure_reason"] = _text(df["failure_reason"])
+    if "exec_success" in df.columns and df["exec_success"].notna().any():
+        # A row without an executed verdict (a trial that raised) has not succeeded in execution.
+        df["exec_success"] = df["exec_success"].astype("boolean").fillna(False).astype(bool)
+        df["exec_failure_reason"] = _text(df.get("exec_failure_reason", pd.Series("", index=df.index)))
+        for col in ("exec_sim_s", "exec_wall_s"):
+            if col in df.columns:
+                df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)
+    else:  # not executed (execute=none, or records made before the executed verdict)
+        df = df.drop(columns="exec_success", errors="ignore")
     for col in _FLOAT_COLUMNS:
         df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)
     df = df.drop_duplicates(subset=[*PAIR_KEYS, "selection"], keep="last")
@@ -92,10 +125,31 @@ def _reason_counts(reasons: pd.Series, top: int = 3) -> str:
     return "; ".join(parts)
 
 
+def _mean(column: pd.Series) -> float:
+    return float(column.mean()) if len(column) else np.nan
+
+
+def _exec_values(g: pd.DataFrame, planned: np.ndarray) -> dict[str, Any]:
+    """The executed columns of one summary row (see :data:`EXEC_SUMMARY_COLUMNS`)."""
+    ok = g["exec_success"].to_numpy(dtype=bool)
+    executed = g[planned]  # the plans that were executed
+    failed = executed["exec_failure_reason"][~executed["exec_success"].to_numpy(dtype=bool)]
+    n_planned = int(planned.sum())
+    return {
+        "exec_successes": int(ok.sum()),
+        "exec_survival": int((ok & planned).sum()) / n_planned if n_planned else np.nan,
+        "exec_failure_reasons": _reason_counts(failed),
+        "exec_sim_s_mean": _mean(executed["exec_sim_s"]) if "exec_sim_s" in g else np.nan,
+        "exec_wall_s_mean": _mean(executed["exec_wall_s"]) if "exec_wall_s" in g else np.nan,
+    }
+
+
 def _summarize(df: pd.DataFrame) -> pd.DataFrame:
+    executed = "exec_success" in df.columns
+    columns = [*SUMMARY_COLUMNS, *(EXEC_SUMMARY_COLUMNS if executed else ())]
     rows: list[dict[str, Any]] = []
     for key, g in df.groupby([*GROUP_KEYS, "selection"], sort=False):
-        ok = g["success"].to_numpy()
+        ok = g["plan_success"].to_numpy()
         won = g[ok]
         errors = g["error"].fillna("").astype(str) if "error" in g.columns else pd.Series([], dtype=str)
         rows.append(
@@ -110,19 +164,21 @@ def _summarize(df: pd.DataFrame) -> pd.DataFrame:
                 "rank_time_s_mean": float(g["rank_time_s"].mean()),
                 "n_errors": int((errors != "").sum()),
                 "failure_reasons": _reason_counts(g.loc[~ok, "failure_reason"]),
+                **(_exec_values(g, ok) if executed else {}),
             }
         )
     if not rows:
-        return pd.DataFrame(columns=list(SUMMARY_COLUMNS))
+        return pd.DataFrame(columns=columns)
     rows.sort(key=lambda r: group_sort_key([r[k] for k in (*GROUP_KEYS, "selection")]))
     out = pd.DataFrame(rows)
     n = out["n"].to_numpy()
-    k = out["successes"].to_numpy()
-    low, high = wilson_interval(k, n)
-    out["success_rate"] = k / n
-    out["success_low"] = low
-    out["success_high"] = high
-    return out[list(SUMMARY_COLUMNS)]
+    for prefix in ("", "exec_") if executed else ("",):
+        k = out[f"{prefix}successes"].to_numpy()
+        low, high = wilson_interval(k, n)
+        out[f"{prefix}success_rate"] = k / n
+        out[f"{prefix}success_low"] = low
+        out[f"{prefix}success_high"] = high
+    return out[columns]
 
 
 class Records:
@@ -132,12 +188,35 @@ class Records:
 
     Attributes:
         frame: One row per trial × selection: the name columns are ``str`` (``receiver`` is ``""``
-            for pick-and-place), ``success`` is bool, ``failure_reason`` a string (``""`` on
-            success), times and displacement float; a (trial × selection) appears once.
+            for pick-and-place), ``plan_success`` is bool, ``failure_reason`` a string (``""`` on
+            success), times and displacement float; a (trial × selection) appears once. Executed
+            records also have ``exec_success`` (bool) and ``exec_failure_reason`` (str).
     """
 
     def __init__(self, frame: pd.DataFrame) -> None:
         self.frame = frame
+
+    @property
+    def executed(self) -> bool:
+        """Whether the plans were executed in physics (the records have the executed verdict)."""
+        return "exec_success" in self.frame.columns
+
+    @property
+    def verdicts(self) -> tuple[str, ...]:
+        """The verdicts of these records: ``("planned",)``, or ``("planned", "executed")``."""
+        return ("planned", "executed") if self.executed else ("planned",)
+
+    def success(self, verdict: str = "planned") -> pd.Series:
+        """The bool success column of a verdict (:data:`VERDICTS`).
+
+        Raises:
+            ConfigError: An unknown verdict, or ``executed`` for records that were not executed.
+        """
+        if verdict not in VERDICTS:
+            raise ConfigError(f"unknown verdict {verdict!r}; valid verdicts are: {', '.join(VERDICTS)}")
+        if verdict == "executed" and not self.executed:
+            raise ConfigError("these records hold no executed verdict (made with execute=none)")
+        return self.frame[VERDICTS[verdict]]
 
     def __len__(self) -> int:
         return len(self.frame)
@@ -151,10 +230,11 @@ class Records:
     def summary(self) -> pd.DataFrame:
         """Per (task, variant, object, receiver, selection): success, its Wilson 95% interval, and means.
 
-        Columns :data:`SUMMARY_COLUMNS`: n, successes, success_rate, success_low, success_high,
-        hand_disp_m_mean [m] and plan_time_s_mean / plan_time_s_median [s] over successful trials,
-        plan_time_s_mean_all [s] over all trials, rank_time_s_mean [s], n_errors, failure_reasons
-        (the top reasons with counts). Rows in the paper's order of groups, then of selections.
+        Columns :data:`SUMMARY_COLUMNS`: n, successes, success_rate, success_low, success_high (all
+        planned), hand_disp_m_mean [m] and plan_time_s_mean / plan_time_s_median [s] over
+        successful trials, plan_time_s_mean_all [s] over all trials, rank_time_s_mean [s],
+        n_errors, failure_reasons (the top reasons with counts); for executed records then
+        :data:`EXEC_SUMMARY_COLUMNS`. Rows in the paper's order of groups, then of selections.
         """
         return _summarize(self.frame)
 

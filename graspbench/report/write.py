@@ -39,6 +39,13 @@ _PLOTS_NOTE = (
 )
 
 
+_CLAIM_HEADINGS: dict[str, str] = {
+    "planned": "### On planned success (the paper's verdict: a valid plan of every segment)",
+    "executed": "### On executed success (the plan run in MuJoCo physics held, placed or poured the object)",
+}
+"""Headings of the claims tested on each verdict, for records with the executed verdict."""
+
+
 def _trial_counts(df: pd.DataFrame) -> str:
     """One line counting records and trials per task and variant."""
     if df.empty:
@@ -66,7 +73,12 @@ def _report_markdown(rec: Records, tables_md: str, plots: list[Path], meta: dict
     for k, v in (meta or {}).items():
         lines.append(f"- **{k}**: {v}")
     lines += [f"- **records**: {_trial_counts(rec.frame)}", ""]
-    lines += ["## The paper's claims", "", claims_markdown(claims(rec)), ""]
+    lines += ["## The paper's claims", ""]
+    if not rec.executed:
+        lines += [claims_markdown(claims(rec)), ""]
+    else:
+        for verdict, heading in _CLAIM_HEADINGS.items():
+            lines += [heading, "", claims_markdown(claims(rec, verdict=verdict)), ""]
     lines += ["## Tables", "", tables_md, ""]
     lines += ["## Plots", ""]
     lines += [f"![{p.stem}]({p.name})" for p in plots]

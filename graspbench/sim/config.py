@@ -16,6 +16,10 @@ Every number the executed verdict depends on lives in :class:`ExecConfig`, so a 
 - Contact settings follow MuJoCo's "preventing slip" guidance: elliptic friction cones with a
   raised ``impratio``, condim 4 (torsional friction) on the finger pads; the values were chosen by
   the measurements recorded in ``assets/lwa4_mjcf/README.md``.
+- Cost (chosen by measurement, ``scripts/bench_exec.py``): a 5 ms step with ``refsafe`` off keeps
+  the contact time constants measured at 4 ms (0.008 s; a 0.01 s clamp would let poured grasps
+  slip 1–3 mm more), and the content particles do not collide with each other (half the contact
+  rows of a pour; the executed verdicts of the benchmark's plans are unchanged).
 """
 
 from __future__ import annotations
@@ -50,6 +54,9 @@ _NON_NEGATIVE = (
     "servo_integral_max",
 )  # fmt: skip
 SOLVERS = ("newton", "cg", "pgs")
+REFSAFE_OFF_MIN_STEPS = 1.5
+"""Smallest contact time constant, in time steps, accepted with ``refsafe`` off (measured: 1.6 holds
+every physics test at a 5 ms step; 1.2 at 6.7 ms lets particles dropped into the receiver through)."""
 CONES = ("elliptic", "pyramidal")
 
 
@@ -67,6 +74,12 @@ class ExecConfig:
         cone: Friction cone (elliptic | pyramidal); impratio > 1 needs elliptic.
         impratio: Ratio of frictional to normal impedance (higher resists slow slip).
         noslip_iterations: Post-solve no-slip iterations (0: off).
+        refsafe: MuJoCo's safety clamp of every contact time constant to at least two time steps.
+            Off, the contacts keep their own time constants down to 1.5 time steps: the pad and
+            particle contacts measured at a 4 ms step (0.008 s) stay as stiff at a 5 ms step
+            (a clamp to 0.01 s lets the poured grasps slip 1–3 mm more).
+        speculative: MuJoCo's speculative contacts: a geom that would cross another within one step
+            gets its contact before the impact (no tunnelling of fast particles at a larger step).
         sleep: Let bodies at rest sleep (MuJoCo skips their collisions and dynamics until touched).
         sleep_tolerance: Speed below which a body may fall asleep (MuJoCo's ``sleep_tolerance``).
         pad_friction: Sliding, torsional [m] and rolling [m] friction of the finger pads.
@@ -114,6 +127,9 @@ class ExecConfig:
         particle_solimp: Impedance (d0, dwidth, width [m]) of the particle contacts.
         particle_condim: Contact dimensionality of the particles: 1 (frictionless, a liquid-like
             content) or 3, 4, 6 (with friction, a granular content).
+        particle_collisions: Particles collide with each other; without, each particle touches
+            only the containers and the table (a content whose grains pass through one another:
+            about half the contact rows of a pour, see ``assets/lwa4_mjcf/README.md``).
         particle_rotation: Particles rotate (a free joint each); without, they only translate
             (three slide joints each: half the degrees of freedom, sliding grains that never roll).
         particle_damping: Viscous damping of each particle's motion [N·s/m] (drag of the content).
@@ -122,7 +138,7 @@ class ExecConfig:
         max_sim_s: Largest simulated time of one execution [s] (exec_timeout beyond).
     """
 
-    timestep: float = 0.004
+    timestep: float = 0.005
     integrator: str = "implicitfast"
     solver: str = "newton"
     iterations: int = 30
@@ -131,6 +147,8 @@ class ExecConfig:
     cone: str = "elliptic"
     impratio: float = 10.0
     noslip_iterations: int = 0
+    refsafe: bool = False
+    speculative: bool = False
     sleep: bool = True
     sleep_tolerance: float = 1e-3
     pad_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
@@ -175,6 +193,7 @@ class ExecConfig:
     particle_solref: tuple[float, float] = (0.008, 1.0)
     particle_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
     particle_condim: int = 3
+    particle_collisions: bool = False
     particle_rotation: bool = False
     particle_damping: float = 0.002
     shell_wall: float = 0.004
@@ -193,32 +212,40 @@ class ExecConfig:
             _positive(name, getattr(self, name))
         for name in _NON_NEGATIVE:
             _non_negative(name, getattr(self, name))
-        for name in ("sleep", "particle_rotation"):
+        for name in ("refsafe", "speculative", "sleep", "particle_collisions", "particle_rotation"):
             if not isinstance(getattr(self, name), bool):
-                raise ConfigError(f"exec.{name} must be true or false, got {getattr(self, name)!r}")
+                raise ConfigError(f"execute.{name} must be true or false, got {getattr(self, name)!r}")
         for name in ("iterations", "ls_iterations"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) <= 0:
-                raise ConfigError(f"exec.{name} must be a positive integer, got {getattr(self, name)!r}")
+                raise ConfigError(f"execute.{name} must be a positive integer, got {getattr(self, name)!r}")
         for name in ("noslip_iterations", "n_particles"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 0:
-                raise ConfigError(f"exec.{name} must be a non-negative integer, got {getattr(self, name)!r}")
+                raise ConfigError(
+                    f"execute.{name} must be a non-negative integer, got {getattr(self, name)!r}"
+                )
         if self.timestep > 0.01:
-            raise ConfigError(f"exec.timestep must be at most 0.01 s, got {self.timestep}")
+            raise ConfigError(f"execute.timestep must be at most 0.01 s, got {self.timestep}")
         if self.time_step_traj < self.timestep:
             raise ConfigError(
-                f"exec.time_step_traj ({self.time_step_traj}) must not be below exec.timestep "
+                f"execute.time_step_traj ({self.time_step_traj}) must not be below execute.timestep "
                 f"({self.timestep})"
             )
+        steps = self.time_step_traj / self.timestep
+        if abs(steps - round(steps)) > 1e-6:
+            raise ConfigError(
+                f"execute.time_step_traj ({self.time_step_traj}) must be a whole number of time steps "
+                f"({self.timestep}): the arm's set points change between steps"
+            )
         if self.cone == "pyramidal" and self.impratio > 1.0:
-            raise ConfigError("exec.impratio > 1 needs exec.cone = elliptic (MuJoCo's guidance)")
+            raise ConfigError("execute.impratio > 1 needs execute.cone = elliptic (MuJoCo's guidance)")
         for name in ("pad_condim", "particle_condim"):
             if getattr(self, name) not in (1, 3, 4, 6):
-                raise ConfigError(f"exec.{name} must be one of 1, 3, 4, 6, got {getattr(self, name)}")
+                raise ConfigError(f"execute.{name} must be one of 1, 3, 4, 6, got {getattr(self, name)}")
         if not 0.0 < self.pour_fraction <= 1.0:
-            raise ConfigError(f"exec.pour_fraction must be in (0, 1], got {self.pour_fraction}")
+            raise ConfigError(f"execute.pour_fraction must be in (0, 1], got {self.pour_fraction}")
         if self.drop_distance_m <= self.held_drift_m:
             raise ConfigError(
-                f"exec.drop_distance_m ({self.drop_distance_m}) must exceed exec.held_drift_m "
+                f"execute.drop_distance_m ({self.drop_distance_m}) must exceed execute.held_drift_m "
                 f"({self.held_drift_m})"
             )
         _vector("pad_friction", self.pad_friction, 3)
@@ -232,12 +259,13 @@ class ExecConfig:
         for name in ("pad_solimp", "particle_solimp"):
             d0, d1, _ = (float(x) for x in _vector(name, getattr(self, name), 3))
             if not (0.0 < d0 < 1.0 and 0.0 < d1 < 1.0):
-                raise ConfigError(f"exec.{name} impedances must be in (0, 1), got {getattr(self, name)}")
+                raise ConfigError(f"execute.{name} impedances must be in (0, 1), got {getattr(self, name)}")
+        least, words = (2.0, "2 times") if self.refsafe else (REFSAFE_OFF_MIN_STEPS, "1.5 times")
         for name in ("pad_solref", "particle_solref"):
-            if getattr(self, name)[0] < 2 * self.timestep:
+            if getattr(self, name)[0] < least * self.timestep * (1.0 - 1e-9):
                 raise ConfigError(
-                    f"exec.{name} time constant ({getattr(self, name)[0]}) must be at least twice the "
-                    f"time step ({self.timestep})"
+                    f"execute.{name} time constant ({getattr(self, name)[0]}) must be at least {words} the "
+                    f"time step ({self.timestep})" + ("" if self.refsafe else " with execute.refsafe off")
                 )
 
     @property
@@ -251,7 +279,7 @@ class ExecConfig:
 
 def _choice(name: str, value: object, valid: tuple[str, ...]) -> None:
     if value not in valid:
-        raise ConfigError(f"exec.{name} {value!r} is not valid; valid values are: {', '.join(valid)}")
+        raise ConfigError(f"execute.{name} {value!r} is not valid; valid values are: {', '.join(valid)}")
 
 
 def _positive(name: str, value: object) -> None:
@@ -261,17 +289,17 @@ def _positive(name: str, value: object) -> None:
         or not math.isfinite(value)
         or value <= 0
     ):
-        raise ConfigError(f"exec.{name} must be a positive number, got {value!r}")
+        raise ConfigError(f"execute.{name} must be a positive number, got {value!r}")
 
 
 def _non_negative(name: str, value: object) -> None:
     if not isinstance(value, int | float) or isinstance(value, bool) or not math.isfinite(value) or value < 0:
-        raise ConfigError(f"exec.{name} must be a non-negative number, got {value!r}")
+        raise ConfigError(f"execute.{name} must be a non-negative number, got {value!r}")
 
 
 def _vector(name: str, value: object, n: int) -> tuple[float, ...]:
     if not isinstance(value, tuple) or len(value) != n:
-        raise ConfigError(f"exec.{name} must be {n} numbers, got {value!r}")
+        raise ConfigError(f"execute.{name} must be {n} numbers, got {value!r}")
     for v in value:
         _positive(name, v)
     return value

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -38,7 +38,7 @@ from graspbench.errors import ConfigError
 from graspbench.robot.hand import closed_hand_qpos
 from graspbench.sim import checks
 from graspbench.sim.config import ExecConfig
-from graspbench.sim.model import N_ARM, PhysicsModel, object_pose, particle_positions, reset
+from graspbench.sim.model import N_ARM, PhysicsModel, in_container, object_pose, particle_positions, reset
 from graspbench.sim.timing import time_parameterize
 
 PHASES: tuple[str, ...] = (
@@ -213,17 +213,17 @@ class _Run:
         self.task = task
         m = pm.model
         self.m, self.d = m, pm.data
+        self.dt = float(m.opt.timestep)
         self.kp = m.actuator_gainprm[:N_ARM, 0].copy()
         self.ff = m.dof_damping[:N_ARM] / self.kp  # velocity feed-forward against joint damping
-        self.is_robot = np.zeros(m.ngeom, dtype=bool)
-        self.is_robot[pm.robot_geoms] = True
-        self.is_env = np.zeros(m.ngeom, dtype=bool)
-        self.is_env[pm.env_geoms] = True
         self.is_object = np.zeros(m.ngeom, dtype=bool)
         self.is_object[pm.object_geoms] = True
         self.finger_of = np.full(m.ngeom, -1, dtype=int)
         for k, gs in enumerate(pm.finger_geoms):
             self.finger_of[gs] = k
+        self.geom_class = np.zeros(m.ngeom, dtype=np.int8)  # 1: robot, 2: environment
+        self.geom_class[pm.robot_geoms] = 1
+        self.geom_class[pm.env_geoms] = 2
         self.is_hand = np.zeros(m.ngeom, dtype=bool)
         self.is_hand[pm.hand_geoms] = True
         self.hand_target = np.zeros(6)
@@ -240,13 +240,14 @@ class _Run:
         self.slip_deg = 0.0
         self.slip_reason = ""
         self.grasp_shift = float("nan")
-        self.exit_phase = np.full(pm.n_particles, -1, dtype=int)  # 0: before the pour, 1: from it on
-        self.pouring = False
+        self._pouring = False
+        self.out_before_pour: np.ndarray | None = None  # particles outside the container as the pour began
         self._force = np.zeros(6)
         self.kin = mujoco.MjData(m)  # kinematics of the set points (Cartesian tracking error)
         self.integral = np.zeros(N_ARM)
         self.q_cmd = self.q_ref = pm.data.qpos[:N_ARM].copy()
         self.qd_cmd = np.zeros(N_ARM)
+        self.recorder: Callable[[mujoco.MjData], None] | None = None
 
     # ------------------------------------------------------------------ phases and stepping
     def begin(self, name: str) -> None:
@@ -278,16 +279,19 @@ class _Run:
 
     def advance(self, seconds: float) -> None:
         """Step the simulation ``seconds`` [s] (whole steps), then run the checks."""
-        n = max(1, round(seconds / self.m.opt.timestep))
+        n = max(1, round(seconds / self.dt))
         # The arm's set point; MuJoCo clamps it to the actuators' ctrlrange (the joint limits).
         self.d.ctrl[:N_ARM] = self.q_cmd + self.ff * self.qd_cmd + self.integral
         mujoco.mj_step(self.m, self.d, nstep=n)
+        if self.recorder is not None:
+            self.recorder(self.d)
         if self.d.time > self.cfg.max_sim_s:
             raise _Failed("exec_timeout")
         # Integral action of the arm servos (a payload would otherwise leave a steady error).
         lim = self.cfg.servo_integral_max
-        self.integral += self.cfg.servo_ki * n * self.m.opt.timestep * (self.q_ref - self.d.qpos[:N_ARM])
-        np.clip(self.integral, -lim, lim, out=self.integral)
+        self.integral += self.cfg.servo_ki * n * self.dt * (self.q_ref - self.d.qpos[:N_ARM])
+        np.minimum(self.integral, lim, out=self.integral)  # cheaper than np.clip on 7 values
+        np.maximum(self.integral, -lim, out=self.integral)
         self.check()
 
     # ------------------------------------------------------------------ checks on every tick
@@ -301,9 +305,8 @@ class _Run:
         pm, cfg, d = self.pm, self.cfg, self.d
         n = d.ncon
         if n:
-            geom = d.contact.geom[:n]
-            g1, g2 = geom[:, 0], geom[:, 1]
-            harm = (self.is_robot[g1] & self.is_env[g2]) | (self.is_env[g1] & self.is_robot[g2])
+            cls = self.geom_class[d.contact.geom[:n]]
+            harm = (cls[:, 0] | cls[:, 1]) == 3  # robot against environment
             if harm.any():
                 for i in np.nonzero(harm)[0]:
                     mujoco.mj_contactForce(self.m, d, int(i), self._force)
@@ -315,7 +318,8 @@ class _Run:
         if self.T_start is not None:
             self.max_lift = max(self.max_lift, float(p_obj[2] - self.T_start[2, 3]))
         if self.T_hand_object is None:
-            if self.T_start is not None and self.phase == "approach":
+            # An object asleep has not moved since it was last checked awake (or since T_start).
+            if self.T_start is not None and self.phase == "approach" and d.body_awake[b]:
                 dp = _norm(p_obj - self.T_start[:3, 3])
                 if reason := checks.knocked(dp, _angle_deg(R_obj, self.T_start[:3, :3]), cfg):
                     raise _Failed(reason)
@@ -328,10 +332,17 @@ class _Run:
             if reason := checks.dropped(dp, cfg):
                 raise _Failed(reason)
             self.slip_reason = self.slip_reason or checks.slipped(self.slip_m, self.slip_deg, cfg)
-        if pm.n_particles and pm.cavity is not None:
-            local = (d.xpos[pm.particle_bodies] - p_obj) @ R_obj
-            out = ~pm.cavity.contains(local, margin=cfg.particle_radius + cfg.particle_margin)
-            self.exit_phase[out & (self.exit_phase < 0)] = 1 if self.pouring else 0
+
+    @property
+    def pouring(self) -> bool:
+        """Whether the pour has begun (the spill from then on counts as spilled while tilting)."""
+        return self._pouring
+
+    @pouring.setter
+    def pouring(self, value: bool) -> None:
+        if value and not self._pouring:
+            self.out_before_pour = ~in_container(self.pm)
+        self._pouring = value
 
     def touching(self, mask: np.ndarray) -> bool:
         """True if a geom of ``mask`` touches the object."""
@@ -459,6 +470,7 @@ def execute(
     T_world_fixture: npt.ArrayLike | None = None,
     T_world_receiver: npt.ArrayLike | None = None,
     dwell_s: Mapping[str, float] | None = None,
+    recorder: Callable[[mujoco.MjData], None] | None = None,
 ) -> Execution:
     """Execute a planned task in physics and judge it by the object's physical end state.
 
@@ -480,6 +492,9 @@ def execute(
         dwell_s: Extra time [s] the arm holds still at the end of the named segments (e.g.
             ``{"lift": 2.0}`` holds the lifted object for 2 s); pouring always dwells
             ``cfg.pour_dwell_s`` at the pouring pose.
+        recorder: Called with the simulation state after the reset and after every control
+            interval (at most ``cfg.time_step_traj``), e.g. to keep ``(data.time, data.qpos)`` for
+            a replay; it must not change the state. ``None`` (default): nothing is recorded.
 
     Returns:
         The :class:`Execution` verdict. Execution stops at the first failure (a slip lets the
@@ -503,6 +518,9 @@ def execute(
     reset(pm, np.asarray(segments[0].path[0], dtype=float), pre, T_s, T_world_fixture, T_world_receiver)
     run.set_arm(np.asarray(segments[0].path[0], dtype=float), np.zeros(N_ARM))
     run.set_hand(pre)
+    run.recorder = recorder
+    if recorder is not None:
+        recorder(pm.data)
     reason = ""
     held = False
     names = [s.name for s in segments]
@@ -594,7 +612,9 @@ def _verdict(
         n = float(pm.n_particles)
         poured = float(np.count_nonzero(in_rec)) / n
         spilled = float(np.count_nonzero(out)) / n
-        sp_t = float(np.count_nonzero(out & (run.exit_phase == 0))) / n
+        # Spilled in transport: already out of the container when the pour began (or it never began).
+        before = run.out_before_pour if run.out_before_pour is not None else np.ones(pm.n_particles, bool)
+        sp_t = float(np.count_nonzero(out & before)) / n
         sp_p = spilled - sp_t
         if task == "pour" and not reason:
             reason = checks.spilled(poured, cfg)

@@ -13,7 +13,10 @@ edits a fresh copy of that spec (never the committed robot model) into a dynamic
   parameters);
 - the finger servos are force-limited to the SDH-2 torques (proximal / distal) with the config's
   gain; the arm servos keep the model's gains and every robot body gets gravity compensation;
-- fixtures and the receiver stay mocap bodies: welded to the world, posed per trial;
+- the fixture and the receiver become static bodies (welded to the world), posed per trial by
+  :func:`reset` through the model's body pose: unlike a mocap body, a static body lets what
+  rests on it fall asleep (MuJoCo wakes anything touching a mocap body, since the user may move
+  it at any time), so particles poured into the receiver stop costing time once they settle;
 - a poured object gets ``n_particles`` spheres inside it; a poured object without a cavity
   (cylinder, bottle) is simulated as a hollow shell of the same outer shape, open at its top;
   the walls of the poured object and of the receiver are boxes on a bottom slab
@@ -23,7 +26,7 @@ Collision bits (contype, conaffinity): robot (1, 0), environment (2, 1) as in th
 object (4, 3), particles (8, 14): the robot touches environment and object but not itself (the
 planner validated the path against self-collision, and the simulated arm tracks it within
 millimetres); the object touches robot, environment and particles; particles touch environment,
-object and each other, not the robot.
+object and each other (unless ``particle_collisions`` is off: bits (8, 6)), not the robot.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ from graspbench.world.scene import ENV_BITS, WorldSpec, build_spec
 ROBOT_BITS = (1, 0)
 OBJECT_BITS = (4, 3)
 PARTICLE_BITS = (8, 14)
+_PARTICLE_BITS_APART = (8, 6)  # particles that do not collide with each other
 FINGERS = ("finger1", "finger2", "thumb")
 """The three fingers, in hand-actuator order (proximal then distal actuator of each)."""
 PAD_SIDE = {"finger1": -1.0, "finger2": -1.0, "thumb": 1.0}
@@ -98,7 +102,8 @@ class Cavity:
 class PhysicsModel:
     """A compiled physics scene and the indices execution needs.
 
-    The MjModel is shared and never edited after compilation; all state lives in ``data``.
+    The MjModel is shared across executions; all state lives in ``data``, except the poses of the
+    static fixture and receiver, which :func:`reset` writes into the model.
 
     Attributes:
         world: The world description it was built from.
@@ -119,8 +124,8 @@ class PhysicsModel:
         hand_geoms: Collision geoms of the palm and the fingers.
         env_geoms: Collision geoms of table, torso, floor, fixture and receiver.
         grasp_site: Site id of ``grasp_site``.
-        fixture_mocap: Mocap index of the fixture (-1: none).
-        receiver_mocap: Mocap index of the receiver (-1: none).
+        fixture_body: Body id of the static fixture (-1: none).
+        receiver_body: Body id of the static receiver (-1: none).
         particle_bodies: Body ids of the content particles (empty without particles).
         particle_qpos: qpos address of each particle's first joint.
         particle_dof: dof address of each particle's first joint.
@@ -148,8 +153,8 @@ class PhysicsModel:
     hand_geoms: np.ndarray
     env_geoms: np.ndarray
     grasp_site: int
-    fixture_mocap: int
-    receiver_mocap: int
+    fixture_body: int
+    receiver_body: int
     particle_bodies: np.ndarray
     particle_qpos: np.ndarray
     particle_dof: np.ndarray
@@ -193,7 +198,7 @@ def shell_cavity(obj: ObjectModel, wall: float, n: int = 60) -> Cavity:
     ax = w[:, 0] - wall * np.sqrt(1.0 + _slope(z, w[:, 0]) ** 2)
     ay = w[:, 1] - wall * np.sqrt(1.0 + _slope(z, w[:, 1]) ** 2)
     if np.any(ax <= 0.002) or np.any(ay <= 0.002):
-        raise ConfigError(f"exec.shell_wall {wall} m leaves no cavity inside {obj.name!r}")
+        raise ConfigError(f"execute.shell_wall {wall} m leaves no cavity inside {obj.name!r}")
     return Cavity(z_bottom=wall, z_top=h, z=z, ax=ax, ay=ay, exponent=_section_exponent(obj))
 
 
@@ -336,7 +341,8 @@ def _particle_layout(cav: Cavity, n: int, r: float, gap: float) -> np.ndarray:
         z += step
     if len(out) < n:
         raise ConfigError(
-            f"exec.n_particles = {n} particles of radius {r} m do not fit in the container (only {len(out)})"
+            f"execute.n_particles = {n} particles of radius {r} m do not fit in the container "
+            f"(only {len(out)})"
         )
     return np.asarray(out[:n])
 
@@ -436,6 +442,10 @@ def physics_spec(world: WorldSpec, cfg: ExecConfig, particles: bool | None = Non
     opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if cfg.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
     opt.impratio = cfg.impratio
     opt.noslip_iterations = cfg.noslip_iterations
+    if not cfg.refsafe:
+        opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_REFSAFE)
+    if cfg.speculative:
+        opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SPECULATIVE)
     if cfg.sleep:
         opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         opt.sleep_tolerance = cfg.sleep_tolerance
@@ -454,6 +464,9 @@ def physics_spec(world: WorldSpec, cfg: ExecConfig, particles: bool | None = Non
     body.mocap = False
     body.pos = [0.0, 0.0, 0.0]
     body.add_freejoint(name="object_free")
+    for name in ("fixture", "receiver"):  # static, so that what rests on them can sleep
+        if (fixed := spec.body(name)) is not None:
+            fixed.mocap = False
     if with_particles:
         if not obj.opening and obj.shape not in _CLOSED_POURED:
             raise ConfigError(f"object {obj.name!r} ({obj.shape}) cannot hold particles")
@@ -485,7 +498,7 @@ def physics_spec(world: WorldSpec, cfg: ExecConfig, particles: bool | None = Non
                 j.damping = [cfg.particle_damping, 0.0, 0.0]
             g = pb.add_geom(name=f"particle{i}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0])
             g.mass = mass
-            _set_bits(g, PARTICLE_BITS)
+            _set_bits(g, PARTICLE_BITS if cfg.particle_collisions else _PARTICLE_BITS_APART)
             g.friction = list(cfg.particle_friction)
             g.margin = cfg.particle_margin
             g.condim = cfg.particle_condim
@@ -557,8 +570,8 @@ def build_physics_model(
             cavity, particle_bodies.size, cfg.particle_radius, cfg.particle_margin + 0.001
         )
     pj = [int(m.body_jntadr[b]) for b in particle_bodies]
-    fixture_mocap = int(m.body_mocapid[m.body("fixture").id]) if world.fixture != "none" else -1
-    receiver_mocap = int(m.body_mocapid[m.body("receiver").id]) if world.receiver else -1
+    fixture_body = int(m.body("fixture").id) if world.fixture != "none" else -1
+    receiver_body = int(m.body("receiver").id) if world.receiver else -1
     return PhysicsModel(
         world=world,
         cfg=cfg,
@@ -578,8 +591,8 @@ def build_physics_model(
         hand_geoms=geoms_of(hand_bodies),
         env_geoms=geoms_of(env_bodies),
         grasp_site=m.site("grasp_site").id,
-        fixture_mocap=fixture_mocap,
-        receiver_mocap=receiver_mocap,
+        fixture_body=fixture_body,
+        receiver_body=receiver_body,
         particle_bodies=particle_bodies,
         particle_qpos=m.jnt_qposadr[pj].astype(int) if pj else np.zeros(0, int),
         particle_dof=m.jnt_dofadr[pj].astype(int) if pj else np.zeros(0, int),
@@ -604,19 +617,25 @@ def _ancestor(m: mujoco.MjModel, body: int, root: int) -> bool:
 
 
 # ----------------------------------------------------------------------------- state
-def set_mocap(pm: PhysicsModel, mocap_id: int, T_world_body: npt.ArrayLike | None) -> None:
-    """Pose a mocap body (fixture, receiver); ``None`` parks it below the floor."""
-    if mocap_id < 0:
+def set_static_pose(pm: PhysicsModel, body_id: int, T_world_body: npt.ArrayLike | None) -> None:
+    """Pose a static body (fixture, receiver) in the model; ``None`` parks it below the floor.
+
+    A static body's pose is part of the model; it takes effect at the next ``mj_resetData``
+    (:func:`reset` calls this first): with sleeping enabled MuJoCo computes the kinematics of
+    static bodies only when the data is reset.
+    """
+    if body_id < 0:
         if T_world_body is not None:
             raise ConfigError(f"the physics scene of {pm.world.object!r} has no such fixture or receiver")
         return
+    m = pm.model
     if T_world_body is None:
-        pm.data.mocap_pos[mocap_id] = (0.0, 0.0, -10.0)
-        pm.data.mocap_quat[mocap_id] = (1.0, 0.0, 0.0, 0.0)
+        m.body_pos[body_id] = (0.0, 0.0, -10.0)
+        m.body_quat[body_id] = (1.0, 0.0, 0.0, 0.0)
         return
     T = spatial.validate_T(T_world_body)
-    pm.data.mocap_pos[mocap_id] = T[:3, 3]
-    pm.data.mocap_quat[mocap_id] = spatial.R_to_quat(T[:3, :3])
+    m.body_pos[body_id] = T[:3, 3]
+    m.body_quat[body_id] = spatial.R_to_quat(T[:3, :3])
 
 
 def reset(
@@ -638,6 +657,8 @@ def reset(
         T_world_receiver: Receiver pose, if the world has one.
     """
     m, d = pm.model, pm.data
+    set_static_pose(pm, pm.fixture_body, T_world_fixture)
+    set_static_pose(pm, pm.receiver_body, T_world_receiver)
     mujoco.mj_resetData(m, d)
     d.qpos[:N_ARM] = np.asarray(q_arm, dtype=float)
     d.qpos[pm.hand_qpos] = np.asarray(q_hand, dtype=float)
@@ -653,8 +674,6 @@ def reset(
             d.qpos[adr + 3 : adr + 7] = (1.0, 0.0, 0.0, 0.0)
         else:  # three slide joints: displacements from the body's rest position
             d.qpos[adr : adr + 3] = p - m.body_pos[pm.particle_bodies[k]]
-    set_mocap(pm, pm.fixture_mocap, T_world_fixture)
-    set_mocap(pm, pm.receiver_mocap, T_world_receiver)
     mujoco.mj_forward(m, d)
 
 
@@ -668,6 +687,15 @@ def hand_pose(pm: PhysicsModel) -> np.ndarray:
     """Current world pose (4, 4) of ``grasp_site`` (after the last kinematics)."""
     d = pm.data
     return spatial.make_T(d.site_xmat[pm.grasp_site].reshape(3, 3), d.site_xpos[pm.grasp_site])
+
+
+def in_container(pm: PhysicsModel) -> np.ndarray:
+    """``(n,)`` which particles are inside the poured object's cavity (touching its walls counts)."""
+    if pm.cavity is None:
+        return np.zeros(pm.n_particles, dtype=bool)
+    T = object_pose(pm)
+    local = (particle_positions(pm) - T[:3, 3]) @ T[:3, :3]
+    return pm.cavity.contains(local, margin=pm.cfg.particle_radius + pm.cfg.particle_margin)
 
 
 def particle_positions(pm: PhysicsModel) -> np.ndarray:

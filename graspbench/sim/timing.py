@@ -2,17 +2,24 @@
 
 A planned segment is a dense joint path (its samples are what the planner validated): straight
 joint-space pieces between corners (OMPL's simplified paths, the straight approach/lift/place
-segments) or smoothly bending runs. Each piece between corners is retimed time-optimally with
-toppra (reachability analysis, constant acceleration between grid points) over its joint-space
-arc length, starting and ending at rest. The limits are scaled by ``safety`` (< 1) because toppra
-satisfies them on its grid only.
+segments) or smoothly bending runs. Each piece between corners is retimed time-optimally over its
+joint-space arc length, starting and ending at rest: a straight piece in closed form (the
+time-optimal motion along a line under box limits is a trapezoidal speed profile whose speed and
+acceleration are those of the most limiting joint), a bending piece with toppra (reachability
+analysis, constant acceleration between grid points). The limits are scaled by ``safety`` (< 1)
+because toppra satisfies them on its grid only; the closed form uses the same scaled limits, so
+both kinds of piece move alike. Nearly every planned piece is straight (OMPL's simplified paths
+are polylines), and the closed form costs microseconds where toppra costs milliseconds.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import logging
+import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -63,24 +70,85 @@ def split_at_corners(path: npt.ArrayLike, corner_deg: float = 3.0) -> list[np.nd
     return [P[i0 : i1 + 1] for i0, i1 in itertools.pairwise(bounds)]
 
 
-def _retime_piece(P: np.ndarray, vlim: np.ndarray, alim: np.ndarray, dt: float) -> TimedPath:
-    """toppra on one smooth piece (a straight line when it has two points), at rest at both ends."""
-    import toppra
-    import toppra.algorithm as algo
+def _sample_times(duration: float, dt: float) -> np.ndarray:
+    """Sample times ``0, dt, 2 dt, ...`` ending on ``duration`` [s] (last interval 0.25–1.25 dt)."""
+    t = np.arange(0.0, duration, dt)
+    return np.append(t[: -1 if t.size > 1 and duration - t[-1] < 0.25 * dt else None], duration)
+
+
+def _retime_line(q0: np.ndarray, q1: np.ndarray, v: np.ndarray, a: np.ndarray, dt: float) -> TimedPath:
+    """Time-optimal motion from rest at ``q0`` to rest at ``q1`` along the straight line.
+
+    Along the unit direction ``u`` the path speed is limited by ``min_j v_j / |u_j|`` [rad/s] and
+    its acceleration by ``min_j a_j / |u_j|`` [rad/s²]; the optimum accelerates at the largest
+    rate, cruises at the largest speed (if the line is long enough to reach it) and brakes.
+
+    Args:
+        q0: Start configuration [rad].
+        q1: End configuration [rad] (distinct from ``q0``).
+        v: Joint speed limits [rad/s] (positive).
+        a: Joint acceleration limits [rad/s²] (positive).
+        dt: Sampling period [s].
+    """
+    d = q1 - q0
+    length = math.sqrt(float(d @ d))
+    u = d / length
+    au = np.abs(u)
+    moving = au > 0
+    s_vmax = float(np.min(v[moving] / au[moving]))
+    s_amax = float(np.min(a[moving] / au[moving]))
+    s_v = min(s_vmax, math.sqrt(length * s_amax))  # peak path speed (a triangle if it is not reached)
+    t_acc = s_v / s_amax
+    t_cruise = max(length - s_v * t_acc, 0.0) / s_v
+    duration = 2.0 * t_acc + t_cruise
+    t = _sample_times(duration, dt)
+    t_brake = t_acc + t_cruise
+    rise, fall = t < t_acc, t > t_brake
+    s = s_v * (t - 0.5 * t_acc)  # cruising
+    s[rise] = 0.5 * s_amax * t[rise] ** 2
+    s[fall] = length - 0.5 * s_amax * (duration - t[fall]) ** 2
+    sd = np.full(t.size, s_v)
+    sd[rise] = s_amax * t[rise]
+    sd[fall] = s_amax * (duration - t[fall])
+    q = q0 + np.outer(s, u)
+    qd = np.outer(sd, u)
+    q[0], q[-1] = q0, q1
+    qd[0], qd[-1] = 0.0, 0.0
+    return TimedPath(t, q, qd)
+
+
+@functools.lru_cache(maxsize=8)
+def _constraints(vlim: bytes, alim: bytes, dof: int) -> tuple[Any, Any]:
+    """toppra's joint velocity and acceleration constraints of ``(dof, 2)`` limit arrays (as bytes).
+
+    Built once per limits: constructing them costs about as much as retiming a short piece.
+    """
     import toppra.constraint as constraint
 
+    v = np.frombuffer(vlim, dtype=float).reshape(dof, 2)
+    a = np.frombuffer(alim, dtype=float).reshape(dof, 2)
+    return constraint.JointVelocityConstraint(v), constraint.JointAccelerationConstraint(a)
+
+
+def _retime_piece(P: np.ndarray, vlim: np.ndarray, alim: np.ndarray, dt: float) -> TimedPath:
+    """Retime one smooth piece, at rest at both ends: closed form if straight, else toppra."""
     if P.shape[0] == 1:
         return TimedPath(np.zeros(1), P.copy(), np.zeros_like(P))
     d = P[-1] - P[0]
     off = (P - P[0]) - np.outer((P - P[0]) @ d / max(float(d @ d), 1e-300), d)
     if np.max(np.abs(off)) < 1e-9:  # a straight line: its end points say it all
-        P = P[[0, -1]]
+        return _retime_line(P[0], P[-1], vlim[:, 1], alim[:, 1], dt)
+    import toppra
+    import toppra.algorithm as algo
+
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
-    # A natural cubic spline through two points is their straight line.
     spline = toppra.SplineInterpolator(s, P, bc_type="natural")
-    grid = np.linspace(0.0, s[-1], int(np.clip(8 * P.shape[0], 30, 4000)))
+    # Four grid points per path sample: measured on the planned pieces, 8 per sample gives the
+    # same durations (within 0.05 %) and limits (largest speed 0.9705, acceleration 0.976 of the
+    # unscaled limits with safety 0.97) at 1.7 times the cost.
+    grid = np.linspace(0.0, s[-1], int(np.clip(4 * P.shape[0], 30, 4000)))
     inst = algo.TOPPRA(
-        [constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
+        list(_constraints(vlim.tobytes(), alim.tobytes(), vlim.shape[0])),
         spline,
         gridpoints=grid,
         parametrizer="ParametrizeConstAccel",
@@ -88,9 +156,7 @@ def _retime_piece(P: np.ndarray, vlim: np.ndarray, alim: np.ndarray, dt: float) 
     traj = inst.compute_trajectory(0.0, 0.0)
     if traj is None:  # does not happen for box limits on a regular path
         raise ConfigError("toppra found no time parameterization of the path")
-    T = float(traj.duration)
-    t = np.arange(0.0, T, dt)
-    t = np.append(t[: -1 if t.size > 1 and T - t[-1] < 0.25 * dt else None], T)
+    t = _sample_times(float(traj.duration), dt)
     q = np.asarray(traj(t), dtype=float).reshape(t.size, -1)
     qd = np.asarray(traj(t, 1), dtype=float).reshape(t.size, -1)
     q[0], q[-1] = P[0], P[-1]

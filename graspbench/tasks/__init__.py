@@ -3,7 +3,8 @@
 - :mod:`~graspbench.tasks.sampling`: the sampling region both tasks share and the instance type.
 - :mod:`~graspbench.tasks.pick_place`: pick-and-place (on the table, on a box, in a box) and
   Algorithm 1's goal yaw guesses.
-- :mod:`~graspbench.tasks.pour`: pouring and Algorithm 3's pouring poses around the receiver.
+- :mod:`~graspbench.tasks.pour`: pouring, Algorithm 3's pouring poses around the receiver and the tilt
+  into them.
 - :mod:`~graspbench.tasks.conditions`: which task, variant, object and receiver names are valid
   (the objects' ``roles``).
 """
@@ -19,7 +20,7 @@ from graspbench.tasks.pick_place import (
     sample_pick_place,
     yaw_offsets,
 )
-from graspbench.tasks.pour import PourConfig, pour_poses, pour_radius, sample_pour
+from graspbench.tasks.pour import PourConfig, PourGeometry, pour_poses, pour_radius, sample_pour, tilt_path
 from graspbench.tasks.sampling import REGION_KEYS, SamplingRegion, TaskInstance, upright_pose
 
 __all__ = [
@@ -27,6 +28,7 @@ __all__ = [
     "REGION_KEYS",
     "PickPlaceConfig",
     "PourConfig",
+    "PourGeometry",
     "SamplingRegion",
     "TaskInstance",
     "goal_pose_options",
@@ -37,6 +39,7 @@ __all__ = [
     "role_object",
     "sample_pick_place",
     "sample_pour",
+    "tilt_path",
     "upright_pose",
     "validate_condition",
     "yaw_offsets",

@@ -1,4 +1,4 @@
-"""Pouring tasks: random instances and the paper's pouring goal guesses (Algorithm 3).
+"""Pouring tasks: random instances, the paper's pouring goal guesses (Algorithm 3), the tilt into them.
 
 The poured object P starts upright on the table; a receiver R (an open container) stands
 elsewhere. At the goal P is held above R with its main axis 0° to −30° below the horizontal and
@@ -6,13 +6,25 @@ its opening over R. Algorithm 3 places N poses around R at θ_i = 2π·i/N, tang
 radius r_m = R.radius/2 + P.radius from R's axis and at height R.height + δ over R's bottom.
 
 Our reading of the geometry (the paper gives the hand frame, not P's): P's main axis (bottom →
-opening) points towards R's axis, tilted down by the tilt angle α, so that P's opening is over R
-and P's body outside; the point of P's axis that lies P.radius behind the centre of its opening
-is at the horizontal distance r_m from R's axis when P is horizontal, i.e. the opening's centre is
-at r_m − P.radius·cos α (= R.radius/2 for α = 0, half way between R's axis and its rim); and the
-lowest point of P's opening is δ above R's rim (the opening's centre at R.height + δ + P.radius·cos α),
-so nothing dips into R. P's frame x axis is the upward normal of its main axis in the vertical
-plane, which fixes P's roll; the grasps around P's axis provide the hand's variety.
+opening) points towards R's axis, tilted down by the tilt angle α; P's frame x axis is the upward
+normal of the main axis in the vertical plane (the roll about the axis is free, ``rolls``). The
+paper's placement puts the centre of P's opening at the horizontal distance r_m − P.radius·cos α
+from R's axis (half way between R's axis and its rim for a horizontal P). Two requirements of an
+actual pour then move that guess (:func:`pour_poses`):
+
+- *The content falls into R.* The opening's lowest rim point (the lip the content leaves by) lies
+  inside R's inner rim, ``rim_margin`` in from it, and δ above R's rim; when it fits, the whole rim
+  of the opening, seen from above, lies inside that circle too. The opening's centre slides along
+  the ray of θ_i to the nearest such place.
+- *Nothing of P dips into R or the table.* Every point of P over R's footprint stays
+  ``clearance`` above R's rim, and every point ``clearance`` above R's bottom (the table); P is
+  raised until it does.
+
+Tilts are at least ``min_pour_tilt_deg`` past the horizontal (:class:`PourConfig`), so that the
+content runs out at the pouring pose. :func:`tilt_path` is the motion into it: P is carried
+upright (its axis vertical) to a pre-pour pose above R and turned about the horizontal axis
+through its lip, the lip going straight down to its place at the pouring pose only as fast as the
+clearances allow.
 """
 
 from __future__ import annotations
@@ -32,16 +44,27 @@ __all__ = [
     "DEFAULT_TILTS",
     "RECEIVER_CLEARANCE",
     "PourConfig",
+    "PourGeometry",
+    "clearance_deficit",
     "pour_poses",
     "pour_radius",
     "sample_pour",
+    "tilt_path",
 ]
 
 RECEIVER_CLEARANCE = 0.05
 """Gap [m] kept between the footprints of the poured object at its start and of the receiver."""
 
-DEFAULT_TILTS = (0.0, float(np.deg2rad(15.0)), float(np.deg2rad(30.0)))
+DEFAULT_TILTS = (float(np.deg2rad(20.0)), float(np.deg2rad(25.0)), float(np.deg2rad(30.0)))
 """Tilts of the poured object's main axis below the horizontal [rad]."""
+
+MAX_TILT = float(np.deg2rad(30.0))
+"""The paper's largest tilt of the main axis below the horizontal [rad]."""
+
+_UP = np.array([0.0, 0.0, 1.0])
+_RIM_POINTS = 32  # points on the rim of the poured object's opening
+_TILT_SAMPLE = float(np.deg2rad(0.5))  # tilt grid on which tilt_path's clearances are computed [rad]
+_OUTLINE_SPACING = 0.01  # largest gap between the outline points along the object's mesh edges [m]
 
 
 def pour_radius(receiver_radius: float, poured_radius: float) -> float:
@@ -49,80 +72,347 @@ def pour_radius(receiver_radius: float, poured_radius: float) -> float:
     return 0.5 * float(receiver_radius) + float(poured_radius)
 
 
+@dataclass(frozen=True, eq=False)
+class PourGeometry:
+    """The shapes a pouring pose depends on (lengths [m], each object in its own frame).
+
+    Attributes:
+        rim: (K, 3) points on the rim of the poured object's opening (its top ring).
+        outline: (V, 3) points of the poured object's surface (and of whatever moves with it).
+        poured_radius: P.radius, the footprint radius of the poured object.
+        poured_height: P.height, from its bottom to its opening.
+        receiver_radius: R.radius, the outer radius of the receiver (its footprint).
+        receiver_inner_radius: Inner radius of the receiver at its rim.
+        receiver_height: R.height, its rim over its bottom.
+        outline_gap: Largest distance of a point of the surface from the nearest outline point
+            [m]; the clearance checks keep this much more clearance.
+    """
+
+    rim: np.ndarray = field(repr=False)
+    outline: np.ndarray = field(repr=False)
+    poured_radius: float
+    poured_height: float
+    receiver_radius: float
+    receiver_inner_radius: float
+    receiver_height: float
+    outline_gap: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("rim", "outline"):
+            P = np.asarray(getattr(self, name), dtype=float)
+            if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] == 0 or not np.all(np.isfinite(P)):
+                raise ConfigError(f"pouring geometry: {name} must be finite (n, 3) points [m], got {P.shape}")
+            object.__setattr__(self, name, P)
+        for name in ("poured_radius", "poured_height", "receiver_radius", "receiver_inner_radius",
+                     "receiver_height"):  # fmt: skip
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"{name} must be positive, got {v}")
+        if not (np.isfinite(self.outline_gap) and self.outline_gap >= 0):
+            raise ConfigError(f"outline_gap must be non-negative, got {self.outline_gap}")
+        if self.receiver_inner_radius > self.receiver_radius:
+            raise ConfigError(
+                f"receiver_inner_radius ({self.receiver_inner_radius}) exceeds receiver_radius "
+                f"({self.receiver_radius})"
+            )
+
+    @classmethod
+    def of(cls, poured: ObjectModel, receiver: ObjectModel) -> PourGeometry:
+        """The geometry of a catalog pair: P's top ring and mesh, R's outer and inner rim.
+
+        The inner rim of an open receiver is its outer rim less the wall thickness measured normal
+        to the wall; a receiver without an opening offers its whole top (inner radius = radius).
+        """
+        H = poured.height
+        ax, ay = poured.width_at(H)
+        t = 2 * np.pi * np.arange(_RIM_POINTS) / _RIM_POINTS
+        rim = np.column_stack([ax * np.cos(t), ay * np.sin(t), np.full(t.size, H)])
+        h = receiver.height
+        r_top = float(receiver.width_at(h)[0])
+        inner = r_top
+        if receiver.opening:
+            dz = 1e-3 * h
+            slope = (r_top - float(receiver.width_at(h - dz)[0])) / dz
+            inner = r_top - float(receiver.size["wall_thickness"]) * float(np.sqrt(1.0 + slope**2))
+        return cls(
+            rim=rim,
+            outline=_outline(poured),
+            poured_radius=poured.radius,
+            poured_height=H,
+            receiver_radius=receiver.radius,
+            receiver_inner_radius=inner,
+            receiver_height=h,
+            outline_gap=_OUTLINE_SPACING,
+        )
+
+    @classmethod
+    def cylinders(
+        cls,
+        receiver_radius: float,
+        receiver_height: float,
+        poured_radius: float,
+        poured_height: float,
+        receiver_wall: float = 0.003,
+    ) -> PourGeometry:
+        """The geometry of a cylinder poured into a cylindrical cup (sizes [m]; for tests and sketches)."""
+        for name, v in (("receiver_radius", receiver_radius), ("receiver_height", receiver_height),
+                        ("poured_radius", poured_radius), ("poured_height", poured_height)):  # fmt: skip
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"{name} must be positive, got {v}")
+        t = 2 * np.pi * np.arange(_RIM_POINTS) / _RIM_POINTS
+        ring = np.column_stack([poured_radius * np.cos(t), poured_radius * np.sin(t), np.zeros(t.size)])
+        z = np.linspace(0.0, poured_height, int(np.ceil(poured_height / _OUTLINE_SPACING)) + 1)
+        disc = np.linspace(0.0, 1.0, int(np.ceil(poured_radius / _OUTLINE_SPACING)) + 1)[:, None, None]
+        caps = (disc * ring[None]).reshape(-1, 3)
+        up = np.array([0.0, 0.0, poured_height])
+        wall = (ring[None] + z[:, None, None] * np.array([0.0, 0.0, 1.0])).reshape(-1, 3)
+        return cls(
+            rim=ring + up,
+            outline=np.vstack([wall, caps, caps + up]),
+            outline_gap=_OUTLINE_SPACING,
+            poured_radius=poured_radius,
+            poured_height=poured_height,
+            receiver_radius=receiver_radius,
+            receiver_inner_radius=receiver_radius - receiver_wall,
+            receiver_height=receiver_height,
+        )
+
+
+_OUTLINES: dict[int, tuple[object, np.ndarray]] = {}
+"""Outline points per shape geometry (keyed by the cached geometry's id, which the entry keeps alive)."""
+
+
+def _outline(obj: ObjectModel) -> np.ndarray:
+    """Points [m] of an object's surface no farther than _OUTLINE_SPACING apart along its mesh edges.
+
+    The mesh's vertices alone would leave long edges unchecked (a straight wall has only its top
+    and bottom rings); the points along every edge also bound the thin faces between them.
+    """
+    geometry = obj.geometry
+    hit = _OUTLINES.get(id(geometry))
+    if hit is not None and hit[0] is geometry:
+        return hit[1]
+    mesh = geometry.mesh
+    V = np.asarray(mesh.vertices, dtype=float)
+    E = np.asarray(mesh.edges_unique, dtype=int)
+    a, ab = V[E[:, 0]], V[E[:, 1]] - V[E[:, 0]]
+    n = np.maximum(1, np.ceil(np.linalg.norm(ab, axis=1) / _OUTLINE_SPACING)).astype(int)
+    edge = np.repeat(np.arange(len(E)), n - 1)
+    k = np.arange(int(np.sum(n - 1))) - np.repeat(np.cumsum(n - 1) - (n - 1), n - 1) + 1
+    points = np.vstack([V, a[edge] + (k / n[edge])[:, None] * ab[edge]])
+    points.setflags(write=False)
+    _OUTLINES[id(geometry)] = (geometry, points)
+    return points
+
+
+def clearance_deficit(
+    W: npt.ArrayLike, p_receiver: npt.ArrayLike, geometry: PourGeometry, clearance: float
+) -> np.ndarray:
+    """How far [m] poses of the poured object must rise to clear the receiver and the table.
+
+    A point over the receiver's footprint (within ``receiver_radius + clearance`` of its axis)
+    must be ``clearance`` above its rim; every point ``clearance`` above the receiver's bottom,
+    which stands on the table. The clearance is widened by the outline's gap, so that the parts
+    of the surface between the outline points clear too.
+
+    Args:
+        W: (..., V, 3) world points of the poured object's outline, per pose [m].
+        p_receiver: World position (3,) of the receiver's frame (centre of its bottom) [m].
+        geometry: The pair's geometry.
+        clearance: Vertical clearance [m].
+
+    Returns:
+        (...) rises [m], 0 where the pose is clear.
+    """
+    P = np.asarray(W, dtype=float)
+    c = np.asarray(p_receiver, dtype=float)
+    r = np.linalg.norm(P[..., :2] - c[:2], axis=-1)
+    margin = clearance + geometry.outline_gap
+    floor = np.where(r < geometry.receiver_radius + margin, geometry.receiver_height, 0.0)
+    need = c[2] + floor + margin - P[..., 2]
+    return np.maximum(need.max(axis=-1), 0.0)
+
+
+def _check_tilts(tilts: np.ndarray) -> None:
+    if (
+        tilts.size == 0
+        or np.any(~np.isfinite(tilts))
+        or np.any(tilts < -1e-12)
+        or np.any(tilts > MAX_TILT + 1e-12)
+    ):
+        raise ConfigError(
+            f"pouring tilts must be in [0, 30] degrees below the horizontal, got {np.rad2deg(tilts)}"
+        )
+
+
+def _span(b: np.ndarray, e2: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Interval of d with |d·u + e| ≤ ρ, from b = u·e and e2 = |e|² (elementwise); and where it exists."""
+    disc = b**2 - e2 + rho**2
+    root = np.sqrt(np.maximum(disc, 0.0))
+    return -b - root, -b + root, disc >= 0.0
+
+
 def pour_poses(
     p_receiver: npt.ArrayLike,
-    receiver_radius: float,
-    receiver_height: float,
-    poured_radius: float,
-    poured_height: float,
+    geometry: PourGeometry,
     n: int,
     tilts: npt.ArrayLike = DEFAULT_TILTS,
     delta: float = 0.03,
     rolls: npt.ArrayLike = (0.0,),
+    rim_margin: float = 0.01,
+    clearance: float = 0.01,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Algorithm 3's goal guesses as poses of the poured object.
+    """Algorithm 3's goal guesses as poses of the poured object, moved to pour (see the module docstring).
 
     Args:
         p_receiver: World position of the receiver's frame (centre of its bottom) [m].
-        receiver_radius: R.radius [m]. receiver_height: R.height [m].
-        poured_radius: P.radius [m]. poured_height: P.height (bottom to opening) [m].
+        geometry: Shapes of the poured object and the receiver.
         n: Number N of angles θ_i = 2π·i/N around the receiver.
         tilts: Downward tilts of P's main axis below the horizontal, each in [0, π/6] [rad].
         delta: Height δ of the lowest point of P's opening over the receiver's rim [m].
         rolls: Rotations of P about its own main axis [rad]: for a symmetric poured object the
             pouring state is the same at any roll (the paper's "manifold" of goal poses), while
             the hand's pose for a given grasp is not.
+        rim_margin: How far inside the receiver's inner rim the opening's rim stays, seen from
+            above [m].
+        clearance: Height [m] of the poured object over the receiver's rim (where over it) and
+            over the table.
 
     Returns:
         ``(T_world_poured, theta, tilt)``: (N·T·K, 4, 4) poses of P's frame (bottom centre, z along
         the main axis) for N angles, T tilts and K rolls, and the angle and tilt of each, ordered
         by θ, then tilt, then roll.
+
+    Raises:
+        ConfigError: for a bad N, tilt, roll or margin, or a receiver whose inner rim is no wider
+            than the margin.
     """
     if int(n) != n or n <= 0:
         raise ConfigError(f"number of pouring goal guesses N must be a positive integer, got {n}")
     tilts = np.atleast_1d(np.asarray(tilts, dtype=float))
-    if (
-        tilts.size == 0
-        or np.any(~np.isfinite(tilts))
-        or np.any(tilts < -1e-12)
-        or np.any(tilts > np.pi / 6 + 1e-12)
-    ):
-        raise ConfigError(
-            f"pouring tilts must be in [0, 30] degrees below the horizontal, got {np.rad2deg(tilts)}"
-        )
-    for name, v in (
-        ("receiver_radius", receiver_radius),
-        ("receiver_height", receiver_height),
-        ("poured_radius", poured_radius),
-        ("poured_height", poured_height),
-    ):
-        if not (np.isfinite(v) and v > 0):
-            raise ConfigError(f"{name} must be positive, got {v}")
-    if not (np.isfinite(delta) and delta >= 0):
-        raise ConfigError(f"pouring height margin delta must be non-negative, got {delta}")
-    c = np.asarray(p_receiver, dtype=float)
-    r_m = pour_radius(receiver_radius, poured_radius)
-    theta = 2 * np.pi * np.arange(int(n)) / int(n)
-    th, ti = np.meshgrid(theta, tilts, indexing="ij")
-    th, ti = th.ravel(), ti.ravel()
-    radial = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], axis=-1)
-    up = np.array([0.0, 0.0, 1.0])
-    cos_t = np.cos(ti)[:, None]
-    opening = (
-        c + (r_m - poured_radius * cos_t) * radial + (receiver_height + delta + poured_radius * cos_t) * up
-    )
-    z_axis = -np.cos(ti)[:, None] * radial - np.sin(ti)[:, None] * up  # towards R, tilted down
-    x_axis = -np.sin(ti)[:, None] * radial + np.cos(ti)[:, None] * up  # upward normal of z
-    y_axis = np.cross(z_axis, x_axis)
-    R = np.stack([x_axis, y_axis, z_axis], axis=-1)
-    origin = opening - poured_height * z_axis
+    _check_tilts(tilts)
     roll = np.atleast_1d(np.asarray(rolls, dtype=float))
     if roll.size == 0 or not np.all(np.isfinite(roll)):
         raise ConfigError(f"pouring rolls must be finite angles, got {roll}")
-    Rz = np.stack([spatial.rot_z(a) for a in roll])  # (K, 3, 3) about P's own z
-    R_all = (R[:, None] @ Rz[None]).reshape(-1, 3, 3)
-    origin_all = np.repeat(origin, roll.size, axis=0)
-    return spatial.make_T(R_all, origin_all), np.repeat(th, roll.size), np.repeat(ti, roll.size)
+    for name, v in (("delta", delta), ("rim_margin", rim_margin), ("clearance", clearance)):
+        if not (np.isfinite(v) and v >= 0):
+            raise ConfigError(f"pouring {name} must be non-negative, got {v}")
+    g = geometry
+    rho = g.receiver_inner_radius - rim_margin
+    if rho <= 0:
+        raise ConfigError(
+            f"the receiver's inner rim ({g.receiver_inner_radius:.4f} m) leaves no room inside the "
+            f"pouring rim margin ({rim_margin} m)"
+        )
+    c = np.asarray(p_receiver, dtype=float)
+    theta = 2 * np.pi * np.arange(int(n)) / int(n)
+    th, ti, ro = (a.ravel() for a in np.meshgrid(theta, tilts, roll, indexing="ij"))
+    radial = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], axis=-1)
+    z_axis = -np.cos(ti)[:, None] * radial - np.sin(ti)[:, None] * _UP  # towards R, tilted down
+    x_axis = -np.sin(ti)[:, None] * radial + np.cos(ti)[:, None] * _UP  # upward normal of z
+    R0 = np.stack([x_axis, np.cross(z_axis, x_axis), z_axis], axis=-1)
+    R = R0 @ np.stack([spatial.rot_z(a) for a in ro])  # the roll about P's own z
+
+    # Rim points about the opening's centre, in world axes (C, K, 3); the lowest is the lip.
+    o_rel = g.poured_height * R[:, :, 2]
+    e = np.einsum("cij,kj->cki", R, g.rim) - o_rel[:, None]
+    lip = np.argmin(e[..., 2], axis=1)
+    # Where along the ray of θ the opening's centre may be: every rim point inside ρ if possible,
+    # else the lip alone.
+    b = np.einsum("ckj,cj->ck", e[..., :2], radial[:, :2])
+    lo, hi, ok = _span(b, np.sum(e[..., :2] ** 2, axis=-1), rho)
+    whole = ok.all(axis=1) & (lo.max(axis=1) <= hi.min(axis=1))
+    rows = np.arange(len(th))
+    lo_sel = np.where(whole, lo.max(axis=1), lo[rows, lip])
+    hi_sel = np.where(whole, hi.min(axis=1), hi[rows, lip])
+    d_paper = pour_radius(g.receiver_radius, g.poured_radius) - g.poured_radius * np.cos(ti)
+    d = np.clip(d_paper, lo_sel, hi_sel)
+    opening = c + d[:, None] * radial
+    opening[:, 2] = c[2] + g.receiver_height + delta - e[rows, lip, 2]
+    origin = opening - o_rel
+    W = g.outline @ R.transpose(0, 2, 1) + origin[:, None]
+    origin[:, 2] += clearance_deficit(W, c, g, clearance)
+    return spatial.make_T(R, origin), th, ti
+
+
+def tilt_path(
+    T_world_pour: npt.ArrayLike,
+    geometry: PourGeometry,
+    p_receiver: npt.ArrayLike,
+    clearance: float = 0.01,
+    step_m: float = 0.005,
+    step_deg: float = 1.0,
+    start_tilt_deg: float = 0.0,
+) -> np.ndarray:
+    """Poses of the poured object from upright above the receiver into a pouring pose.
+
+    The object turns about the horizontal axis through its lip (the lowest point of its opening's
+    rim at the pouring pose), normal to its main axis: from the pre-pour pose, its axis
+    ``start_tilt_deg`` from the vertical and leaning the way it pours, to the pouring pose.
+    Meanwhile the lip moves straight down onto its place at the pouring pose, staying above it,
+    and is at every tilt as low as the clearances of :func:`clearance_deficit` allow at that tilt
+    and every later one. The lowest point of the opening is the lip at every tilt past the
+    vertical, so it stays over the same point of the receiver.
+
+    Args:
+        T_world_pour: Pouring pose (4, 4) of the poured object.
+        geometry: Shapes of the poured object and the receiver.
+        p_receiver: World position (3,) of the receiver's frame [m].
+        clearance: Vertical clearance over the receiver's rim and the table [m].
+        step_m: Largest motion of the lip between consecutive poses [m].
+        step_deg: Largest rotation between consecutive poses [deg].
+        start_tilt_deg: Angle of the main axis from the vertical at the pre-pour pose [deg].
+
+    Returns:
+        (S, 4, 4) poses, the pre-pour pose first and ``T_world_pour`` last; one pose if the pouring
+        pose is no more tilted than ``start_tilt_deg``.
+    """
+    T_f = spatial.validate_T(T_world_pour, "T_world_pour")
+    if not (np.isfinite(step_m) and step_m > 0 and np.isfinite(step_deg) and step_deg > 0):
+        raise ConfigError(f"tilt path steps must be positive, got {step_m} m and {step_deg} deg")
+    if not (np.isfinite(start_tilt_deg) and 0 <= start_tilt_deg < 180):
+        raise ConfigError(f"start_tilt_deg must be in [0, 180), got {start_tilt_deg}")
+    R_f, t_f = T_f[:3, :3], T_f[:3, 3]
+    beta = float(np.arccos(np.clip(R_f[2, 2], -1.0, 1.0)))  # tilt of the axis from vertical
+    phi0 = float(np.deg2rad(start_tilt_deg))
+    if beta - phi0 < 1e-9:
+        return T_f[None].copy()
+    k = np.cross(R_f[:, 2], _UP)
+    k = k / np.linalg.norm(k) if np.linalg.norm(k) > 1e-9 else R_f[:, 1]
+    l_obj = geometry.rim[int(np.argmin(geometry.rim @ R_f[2]))]
+    p_lip = R_f @ l_obj + t_f
+
+    def poses(phi: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        R = _rotations(k, beta - phi) @ R_f
+        return R, p_lip + h[:, None] * _UP - R @ l_obj
+
+    phi = np.linspace(phi0, beta, max(2, int(np.ceil((beta - phi0) / _TILT_SAMPLE)) + 1))
+    R, t = poses(phi, np.zeros_like(phi))
+    # Between two grid tilts a point moves at most its distance from the lip times the step.
+    between = float(np.max(np.linalg.norm(geometry.outline - l_obj, axis=1))) * (phi[1] - phi[0])
+    W = geometry.outline @ R.transpose(0, 2, 1) + t[:, None]
+    need = clearance_deficit(W, p_receiver, geometry, clearance + between)
+    need[-1] = 0.0  # the path ends at the pouring pose
+    h = np.maximum.accumulate(need[::-1])[::-1]
+    # A staircase: turn at the height of the grid tilt before, then go down (the clearance may
+    # need the turn first); resampled so that no step turns more than step_deg nor moves the lip
+    # more than step_m.
+    phi_k, h_k = np.repeat(phi, 2)[1:], np.repeat(h, 2)[:-1]
+    cost = np.maximum(np.abs(np.diff(phi_k)) / np.deg2rad(step_deg), np.abs(np.diff(h_k)) / step_m)
+    keep = np.concatenate([[True], cost > 0])
+    lam = np.concatenate([[0.0], np.cumsum(cost[cost > 0])])
+    s = np.linspace(0.0, lam[-1], max(2, int(np.ceil(lam[-1])) + 1))
+    R, t = poses(np.interp(s, lam, phi_k[keep]), np.interp(s, lam, h_k[keep]))
+    out = spatial.make_T(R, t)
+    out[-1] = T_f
+    return out
+
+
+def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) about one unit axis by angles (n,) [rad] (Rodrigues)."""
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    a = np.asarray(angles, dtype=float)[:, None, None]
+    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)
 
 
 @dataclass(frozen=True)
@@ -133,34 +423,51 @@ class PourConfig:
         region: Where the poured object's start and the receiver are drawn
             (:class:`~graspbench.tasks.sampling.SamplingRegion`).
         n_guesses: N of Algorithm 3 (angles around the receiver).
-        tilts_deg: Tilts of the poured object's main axis below the horizontal [deg].
+        tilts_deg: Tilts of the poured object's main axis below the horizontal at the pouring
+            pose [deg], each in [min_pour_tilt_deg, 30].
         rolls_deg: Rotations of the poured object about its main axis tried at each pose [deg].
-        delta: Height of the opening over the receiver's rim [m].
+        delta: Height of the opening's lowest point over the receiver's rim [m].
+        min_pour_tilt_deg: Least tilt below the horizontal of a pouring pose [deg]: the content
+            must run out there (the paper's range starts at 0°, where it does not).
+        rim_margin: How far inside the receiver's inner rim the opening stays, seen from above [m].
+        clearance: Height of the poured object over the receiver's rim and over the table, at the
+            pouring pose and on the way into it [m].
     """
 
     region: SamplingRegion = field(
         default_factory=lambda: SamplingRegion(min_separation=0.25, edge_margin=0.10)
     )
     n_guesses: int = 16
-    tilts_deg: tuple[float, ...] = (0.0, 15.0, 30.0)
+    tilts_deg: tuple[float, ...] = (20.0, 25.0, 30.0)
     rolls_deg: tuple[float, ...] = (0.0, 90.0, 180.0, 270.0)
     delta: float = 0.03
+    min_pour_tilt_deg: float = 20.0
+    rim_margin: float = 0.01
+    clearance: float = 0.01
 
     def __post_init__(self) -> None:
         if not isinstance(self.region, SamplingRegion):
             raise ConfigError(f"task.pour.region must be a SamplingRegion, got {type(self.region).__name__}")
         if int(self.n_guesses) != self.n_guesses or self.n_guesses <= 0:
             raise ConfigError(f"task.pour.n_guesses (N) must be a positive integer, got {self.n_guesses}")
+        m = self.min_pour_tilt_deg
+        if not (np.isfinite(m) and 0 <= m <= 30):
+            raise ConfigError(f"task.pour.min_pour_tilt_deg must be within [0, 30], got {m}")
         t = np.asarray(self.tilts_deg, dtype=float)
-        if t.size == 0 or np.any(t < 0) or np.any(t > 30):
-            raise ConfigError(f"task.pour.tilts_deg must be within [0, 30], got {list(self.tilts_deg)}")
+        if t.size == 0 or not np.all(np.isfinite(t)) or np.any(t < m) or np.any(t > 30):
+            raise ConfigError(
+                f"task.pour.tilts_deg must be within [min_pour_tilt_deg, 30] = [{m}, 30], "
+                f"got {list(self.tilts_deg)}"
+            )
         r = np.asarray(self.rolls_deg, dtype=float)
         if r.size == 0 or not np.all(np.isfinite(r)):
             raise ConfigError(
                 f"task.pour.rolls_deg must be one or more finite angles, got {list(self.rolls_deg)}"
             )
-        if not (np.isfinite(self.delta) and self.delta >= 0):
-            raise ConfigError(f"task.pour.delta must be non-negative, got {self.delta}")
+        for name in ("delta", "rim_margin", "clearance"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ConfigError(f"task.pour.{name} must be non-negative, got {v}")
 
     @property
     def rolls(self) -> np.ndarray:
@@ -185,15 +492,15 @@ def sample_pour(
 
     Draws, in this order: the start position and yaw; the receiver's position, at least the
     region's separation (and both footprints) away from the start; the receiver's yaw. The goal
-    options are Algorithm 3's poses around the receiver, those nearest the shoulder (on the robot's
-    side of the receiver) first.
+    options are Algorithm 3's poses around the receiver (:func:`pour_poses`), those nearest the
+    shoulder (on the robot's side of the receiver) first.
 
     Args:
         rng: The trial's generator.
         cfg: Sampling and goal-guess settings.
         scene: The workcell (table top).
-        poured: The poured object (radius, height).
-        receiver: The receiving object (radius, height).
+        poured: The poured object (its opening and outline).
+        receiver: The receiving object (its rim).
         shoulder: World position (3,) of the arm's shoulder [m].
 
     Returns:
@@ -211,14 +518,13 @@ def sample_pour(
     T_rec = upright_pose(xy_r, rng.uniform(-np.pi, np.pi), z_table)
     options, _, _ = pour_poses(
         T_rec[:3, 3],
-        receiver.radius,
-        receiver.height,
-        poured.radius,
-        poured.height,
+        PourGeometry.of(poured, receiver),
         cfg.n_guesses,
         cfg.tilts,
         cfg.delta,
         cfg.rolls,
+        cfg.rim_margin,
+        cfg.clearance,
     )
     d = np.linalg.norm(options[:, :3, 3] - np.asarray(shoulder, dtype=float), axis=1)
     options = options[np.argsort(d, kind="stable")]

@@ -1,0 +1,20 @@
+# Execute every successful plan in MuJoCo physics and judge it by the object's end state (the
+# executed verdict, beside the planned one). Units: lengths [m], angles [deg], times [s], forces [N].
+#
+# The verdict's thresholds are stated here (defaults from the peers: ManiSkill, Isaac Lab, RLBench;
+# issue 11). Every other field of graspbench.sim.config.ExecConfig (time step, solver, contacts,
+# finger torques, joint limits, content particles, ...) keeps its documented default there and is
+# overridden the same way: execute.timestep=0.002, execute.n_particles=10, execute.impratio=20.
+# `graspbench --cfg job` prints them all.
+held_drift_m: 0.01           # object's drift in the hand while held (lift, transport, pour) -> exec_slip
+held_drift_deg: 10.0
+drop_distance_m: 0.05        # drift beyond which the object counts as dropped -> exec_drop
+knock_m: 0.01                # object moved by the hand before closing -> exec_knocked
+knock_deg: 5.0
+place_error_m: 0.02          # released object from its goal position -> exec_place_offset
+tilt_deg: 10.0               # released object's axis from its goal axis -> exec_tipped
+rest_speed: 0.01             # [m/s] the placed object must come to rest below these speeds
+rest_angular_speed: 0.1      # [rad/s]
+pour_fraction: 0.9           # share of the content particles that must end in the receiver -> exec_spill
+contact_force_n: 30.0        # arm/hand pushing table, torso, fixture or receiver -> exec_collision
+max_sim_s: 120.0             # simulated-time budget of one execution -> exec_timeout
