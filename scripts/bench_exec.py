@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bench_trial import pin_cores  # scripts/ is on the path when run as a script
 
 REPO = Path(__file__).resolve().parent.parent
 Q_REF = np.array([0.0, 0.3, 0.0, 1.6, 0.0, 1.2, 0.0])
@@ -56,15 +57,6 @@ def baseline_settings() -> dict[str, Any]:
 def load() -> str:
     """The 1-minute load average."""
     return f"{os.getloadavg()[0]:.2f}"
-
-
-def pin_cores(n: int) -> str:
-    """Restrict this process (and its children) to ``n`` cores; returns a description."""
-    if hasattr(os, "sched_setaffinity"):
-        cpus = sorted(os.sched_getaffinity(0))[: max(1, n)]
-        os.sched_setaffinity(0, set(cpus))
-        return f"pinned to cpu {','.join(map(str, cpus))}"
-    return "not pinned (no sched_setaffinity here)"
 
 
 # ----------------------------------------------------------------------------- raw stepping
