@@ -7,6 +7,8 @@ single transform ``(4, 4)`` or a stack ``(..., 4, 4)`` where noted.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
@@ -101,6 +103,42 @@ def R_to_quat(R: npt.ArrayLike) -> np.ndarray:
         q = np.array([(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s])
     q /= np.linalg.norm(q)
     return q if q[0] >= 0 else -q
+
+
+def skew(v: npt.ArrayLike) -> np.ndarray:
+    """The cross-product matrix ``[v]x`` (3, 3) of a vector (3,): ``skew(v) @ w == v × w``."""
+    x, y, z = np.asarray(v, dtype=float)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def axis_angle_to_R(axis: npt.ArrayLike, angle: npt.ArrayLike) -> np.ndarray:
+    """Rotation about a unit axis by ``angle`` [rad] (Rodrigues): (3, 3), or (n, 3, 3) for n angles."""
+    K = skew(axis)
+    a = np.asarray(angle, dtype=float)
+    if a.ndim:
+        a = a[:, None, None]
+    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)
+
+
+def R_to_rotvec(R: npt.ArrayLike) -> np.ndarray:
+    """Rotation vector (3,) [rad] of a rotation matrix (robust near 0 and π)."""
+    R = np.asarray(R, dtype=float)
+    angle = float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-9:
+        return 0.5 * w
+    if np.pi - angle < 1e-6:  # axis from the symmetric part: R = 2 a a^T - I
+        a = np.sqrt(np.maximum((np.diag(R) + 1.0) / 2.0, 0.0))
+        i = int(np.argmax(a))
+        a = (R[i] + R[:, i]) / (4.0 * a[i])
+        return angle * a / np.linalg.norm(a)
+    return angle * w / (2.0 * np.sin(angle))
+
+
+def rotation_angle(R_a: npt.ArrayLike, R_b: npt.ArrayLike) -> float:
+    """Angle [rad] of the rotation between two rotation matrices (trace(R_aᵀ R_b) = Σ R_a ∘ R_b)."""
+    c = (float(np.sum(np.asarray(R_a) * np.asarray(R_b))) - 1.0) / 2.0
+    return math.acos(min(1.0, max(-1.0, c)))
 
 
 def validate_T(T: npt.ArrayLike, name: str = "pose") -> np.ndarray:

@@ -132,3 +132,19 @@ def test_translation_and_make_T_broadcast() -> None:
     stack = spatial.make_T(np.eye(3), np.arange(12.0).reshape(4, 3))
     assert stack.shape == (4, 4, 4)
     np.testing.assert_array_equal(stack[:, 3], np.broadcast_to([0.0, 0.0, 0.0, 1.0], (4, 4)))
+
+
+def test_axis_angle_rotvec_and_rotation_angle_agree() -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        angle = rng.uniform(0.0, np.pi - 1e-3)
+        R = spatial.axis_angle_to_R(axis, angle)
+        assert np.allclose(R.T @ R, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0)
+        assert np.allclose(spatial.R_to_rotvec(R), angle * axis, atol=1e-9)
+        assert np.isclose(spatial.rotation_angle(np.eye(3), R), angle, atol=1e-7)
+        assert np.allclose(spatial.skew(axis) @ [1.0, 2.0, 3.0], np.cross(axis, [1.0, 2.0, 3.0]))
+    stack = spatial.axis_angle_to_R([0.0, 0.0, 1.0], np.array([0.0, np.pi / 2]))
+    assert stack.shape == (2, 3, 3) and np.allclose(stack[1] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    assert np.allclose(spatial.R_to_rotvec(spatial.rot_x(np.pi)), [np.pi, 0.0, 0.0])

@@ -27,20 +27,6 @@ LOCAL_PSI = np.deg2rad(np.arange(-40.0, 40.5, 2.0))
 """Arm-angle offsets [rad] around the arm's current arm angle tried at each pose of a segment."""
 
 
-def _rotvec(R: np.ndarray) -> np.ndarray:
-    """Rotation vector (3,) [rad] of a rotation matrix (robust near 0 and π)."""
-    angle = float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-9:
-        return 0.5 * w
-    if np.pi - angle < 1e-6:  # axis from the symmetric part: R = 2 a a^T - I
-        a = np.sqrt(np.maximum((np.diag(R) + 1.0) / 2.0, 0.0))
-        i = int(np.argmax(a))
-        a = (R[i] + R[:, i]) / (4.0 * a[i])
-        return angle * a / np.linalg.norm(a)
-    return angle * w / (2.0 * np.sin(angle))
-
-
 def line_poses(T_from: npt.ArrayLike, T_to: npt.ArrayLike, step_m: float, step_deg: float) -> np.ndarray:
     """Poses along the straight line between two poses, the first and last included.
 
@@ -62,15 +48,12 @@ def line_poses(T_from: npt.ArrayLike, T_to: npt.ArrayLike, step_m: float, step_d
     A = spatial.validate_T(T_from, "T_from")
     B = spatial.validate_T(T_to, "T_to")
     dp = B[:3, 3] - A[:3, 3]
-    w = _rotvec(A[:3, :3].T @ B[:3, :3])
+    w = spatial.R_to_rotvec(A[:3, :3].T @ B[:3, :3])
     angle = float(np.linalg.norm(w))
     n = max(1, int(np.ceil(max(np.linalg.norm(dp) / step_m, np.rad2deg(angle) / step_deg) - 1e-9)))
     s = np.linspace(0.0, 1.0, n + 1)
     if angle > 0:
-        k = w / angle
-        K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-        a = (s * angle)[:, None, None]
-        R_rel = np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)
+        R_rel = spatial.axis_angle_to_R(w / angle, s * angle)
     else:
         R_rel = np.broadcast_to(np.eye(3), (n + 1, 3, 3))
     out = spatial.make_T(A[:3, :3] @ R_rel, A[:3, 3] + s[:, None] * dp)

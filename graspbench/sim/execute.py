@@ -195,9 +195,8 @@ def _norm(v: np.ndarray) -> float:
 
 
 def _angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """Angle [deg] of the rotation between two rotation matrices (trace(R_aᵀ R_b) = Σ R_a ∘ R_b)."""
-    c = (float(np.sum(R_a * R_b)) - 1.0) / 2.0
-    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
+    """Angle [deg] of the rotation between two rotation matrices."""
+    return math.degrees(spatial.rotation_angle(R_a, R_b))
 
 
 def _axis_angle_deg(a: np.ndarray, b: np.ndarray) -> float:

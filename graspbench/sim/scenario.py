@@ -117,12 +117,13 @@ def line_path(
     """
     A, B = np.asarray(T_from, dtype=float), np.asarray(T_to, dtype=float)
     R_rel = A[:3, :3].T @ B[:3, :3]
-    angle = float(np.arccos(np.clip((np.trace(R_rel) - 1.0) / 2.0, -1.0, 1.0)))
+    w = spatial.R_to_rotvec(R_rel)
+    angle = float(np.linalg.norm(w))
     n = max(2, int(np.ceil(max(np.linalg.norm(B[:3, 3] - A[:3, 3]) / step_m, np.degrees(angle) / 2.0))) + 1)
-    axis = _rotation_axis(R_rel)
+    axis = w / angle if angle > 1e-12 else np.array([0.0, 0.0, 1.0])
     out = [np.asarray(q_start, dtype=float)]
     for s in np.linspace(0.0, 1.0, n)[1:]:
-        R = A[:3, :3] @ _axis_angle(axis, s * angle)
+        R = A[:3, :3] @ spatial.axis_angle_to_R(axis, s * angle)
         T = spatial.make_T(R, (1 - s) * A[:3, 3] + s * B[:3, 3])
         q = nearest_ik(arm, T, out[-1], psi_step_deg=1.0)
         if np.max(np.abs(q - out[-1])) > max_joint_step:
@@ -162,7 +163,7 @@ def arc_path(
     n = max(2, int(np.ceil(abs(np.degrees(angle)) / step_deg)) + 1)
     out = [np.asarray(q_start, dtype=float)]
     for s in np.linspace(0.0, 1.0, n)[1:]:
-        R = _axis_angle(u, s * angle)
+        R = spatial.axis_angle_to_R(u, s * angle)
         T = spatial.make_T(R @ A[:3, :3], c + R @ (A[:3, 3] - c))
         q = nearest_ik(arm, T, out[-1], psi_step_deg=1.0)
         if np.max(np.abs(q - out[-1])) > max_joint_step:
@@ -225,17 +226,6 @@ def pour_over(
     )
     return Scenario("pour", segs, T_o, T_goal, T_oh, np.asarray(preshape, dtype=float),
                     np.asarray(T_world_receiver, dtype=float))  # fmt: skip
-
-
-def _rotation_axis(R: np.ndarray) -> np.ndarray:
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    n = np.linalg.norm(w)
-    return w / n if n > 1e-12 else np.array([0.0, 0.0, 1.0])
-
-
-def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
 
 
 def pick_and_lift(

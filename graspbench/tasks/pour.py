@@ -383,7 +383,7 @@ def tilt_path(
     p_lip = R_f @ l_obj + t_f
 
     def poses(phi: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        R = _rotations(k, beta - phi) @ R_f
+        R = spatial.axis_angle_to_R(k, beta - phi) @ R_f
         return R, p_lip + h[:, None] * _UP - R @ l_obj
 
     phi = np.linspace(phi0, beta, max(2, int(np.ceil((beta - phi0) / _TILT_SAMPLE)) + 1))
@@ -406,13 +406,6 @@ def tilt_path(
     out = spatial.make_T(R, t)
     out[-1] = T_f
     return out
-
-
-def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Rotation matrices (n, 3, 3) about one unit axis by angles (n,) [rad] (Rodrigues)."""
-    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    a = np.asarray(angles, dtype=float)[:, None, None]
-    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)
 
 
 @dataclass(frozen=True)
