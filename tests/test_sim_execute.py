@@ -141,6 +141,23 @@ def test_soft_scrub_is_held_by_its_best_grasp() -> None:
     assert ex.slip_m <= 0.005 and ex.max_lift_m >= 0.095
 
 
+def test_a_round_bottomed_object_put_down_is_found_at_rest() -> None:
+    """green_plushie (a rigid superquadric) picked by the side, lifted and put back comes to rest.
+
+    Both settings it needs are checked: without torsional friction (object condim 3) it spins on
+    its round bottom for ever; judged by the instantaneous speed (a window of one control
+    interval), the solver's contact chatter at a standstill (0.2–0.35 rad/s) never reads as rest.
+    """
+    g = _side_grasp("green_plushie", 0.7)
+    sc = pick_and_lift(_arm(), CAN_POSE, g.T_object_hand, g.preshape, Q_REF)
+    ex = _run(_physics("green_plushie"), sc)
+    assert ex.success, ex.failure_reason
+    assert ex.place_error_m <= 0.01
+    for change in ({"object_condim": 3}, {"rest_window_s": 0.02}):
+        worse = _run(build_physics_model(WorldSpec("green_plushie"), ExecConfig(**change)), sc)
+        assert (worse.failure_reason, worse.failed_phase) == ("exec_timeout", "settle"), change
+
+
 def test_executions_are_identical_on_a_rerun_and_on_a_fresh_model() -> None:
     sc = _can_scenario()
     a = _run(_physics("master_chef_can"), sc)

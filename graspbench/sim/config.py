@@ -46,7 +46,8 @@ _POSITIVE = (
     "timestep", "tolerance", "impratio", "finger_torque_proximal", "finger_torque_distal", "finger_kp",
     "close_speed", "squeeze", "stall_speed", "close_timeout_s", "open_s", "settle_timeout_s", "settle_tol",
     "rest_timeout_s", "time_step_traj", "held_drift_m", "held_drift_deg", "drop_distance_m", "knock_m",
-    "knock_deg", "place_error_m", "tilt_deg", "rest_speed", "rest_angular_speed", "particle_radius",
+    "knock_deg", "place_error_m", "tilt_deg", "rest_speed", "rest_angular_speed", "rest_window_s",
+    "particle_radius",
     "sleep_tolerance", "particle_density", "shell_wall", "contact_force_n", "max_sim_s",
 )  # fmt: skip
 _NON_NEGATIVE = (
@@ -73,7 +74,13 @@ class ExecConfig:
         tolerance: Solver tolerance (early exit).
         cone: Friction cone (elliptic | pyramidal); impratio > 1 needs elliptic.
         impratio: Ratio of frictional to normal impedance (higher resists slow slip).
-        noslip_iterations: Post-solve no-slip iterations (0: off).
+        noslip_iterations: Post-solve no-slip iterations while the object is carried (lift,
+            transport, pour, home; 0: off). MuJoCo's guidance turns them on when
+            measurements need them; they do: without, 18 of 27 planned white_cup pours slip
+            1–2 cm in the hand while tilting; with 3 (as with 10) 3 of 27 do, at 1.5 times the
+            cost of a pour step. Off while the object is put down: pressed onto the table, an
+            unslipping grasp stores the arm's push and flings the object when the hand opens
+            (soft_scrub by 22 mm).
         refsafe: MuJoCo's safety clamp of every contact time constant to at least two time steps.
             Off, the contacts keep their own time constants down to 1.5 time steps: the pad and
             particle contacts measured at a 4 ms step (0.008 s) stay as stiff at a 5 ms step
@@ -88,6 +95,8 @@ class ExecConfig:
         pad_solimp: Impedance (d0, dwidth, width [m]) of the pad contacts.
         pad_size: Half sizes of a pad box (thickness, width, length) [m].
         object_friction: Sliding, torsional and rolling friction of the manipulated object.
+        object_condim: Contact dimensionality of the object's contacts (4: with torsional
+            friction, without which a round-bottomed object set down spinning spins on forever).
         finger_torque_proximal: Force limit of the proximal finger actuators [N·m].
         finger_torque_distal: Force limit of the distal finger actuators [N·m].
         finger_kp: Position gain of the finger servos [N·m/rad].
@@ -116,17 +125,25 @@ class ExecConfig:
         tilt_deg: Largest tilt of the placed object's axis from its goal axis [deg].
         rest_speed: Speed below which the placed object is at rest [m/s].
         rest_angular_speed: Angular speed below which the placed object is at rest [rad/s].
+        rest_window_s: Window over which the rest speeds are measured, as the object's change of
+            pose over the window divided by its length [s]: the solver's sub-millimetre contact
+            chatter of a round-bottomed object (instantaneous angular speeds of 0.2–0.35 rad/s at
+            a standstill) does not count as motion.
         pour_fraction: Smallest fraction of the particles that must end in the receiver.
         n_particles: Content particles of a poured object (0: none).
         particle_radius: Radius of a content particle [m].
         particle_density: Density of the particles [kg/m³].
-        particle_friction: Sliding, torsional and rolling friction of the particles.
+        particle_friction: Sliding, torsional and rolling friction of the particles. Grains that
+            do not roll stay in a container tilted less than atan μ past the horizontal: μ = 0.3
+            (dry grains on plastic) runs out past 16.7°, below the least pouring tilt (20°);
+            with μ = 0.5 (26.6°) the content of most planned pours stayed in the container.
         particle_margin: Contact margin of the particles (early contact against tunnelling) [m].
         particle_solref: Contact time constant [s] and damping ratio of the particles (stiff, so
             that a falling particle stops within a thin wall).
         particle_solimp: Impedance (d0, dwidth, width [m]) of the particle contacts.
-        particle_condim: Contact dimensionality of the particles: 1 (frictionless, a liquid-like
-            content) or 3, 4, 6 (with friction, a granular content).
+        particle_condim: Contact dimensionality of the particles: 3, 4, 6 (default 3: with
+            friction, a granular content) or 1 (frictionless: it runs out at any downward slope,
+            but sloshes out of a receiver it is poured into).
         particle_collisions: Particles collide with each other; without, each particle touches
             only the containers and the table (a content whose grains pass through one another:
             about half the contact rows of a pour, see ``assets/lwa4_mjcf/README.md``).
@@ -146,7 +163,7 @@ class ExecConfig:
     tolerance: float = 1e-6
     cone: str = "elliptic"
     impratio: float = 10.0
-    noslip_iterations: int = 0
+    noslip_iterations: int = 3
     refsafe: bool = False
     speculative: bool = False
     sleep: bool = True
@@ -157,6 +174,7 @@ class ExecConfig:
     pad_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
     pad_size: tuple[float, float, float] = (0.003, 0.006, 0.020)
     object_friction: tuple[float, float, float] = (0.8, 0.005, 0.0001)
+    object_condim: int = 4
     finger_torque_proximal: float = SDH2_TORQUE_PROXIMAL_NM
     finger_torque_distal: float = SDH2_TORQUE_DISTAL_NM
     finger_kp: float = 20.0
@@ -184,11 +202,12 @@ class ExecConfig:
     tilt_deg: float = 10.0
     rest_speed: float = 0.01
     rest_angular_speed: float = 0.1
+    rest_window_s: float = 0.2
     pour_fraction: float = 0.9
     n_particles: int = 20
     particle_radius: float = 0.006
     particle_density: float = 1000.0
-    particle_friction: tuple[float, float, float] = (0.5, 0.005, 0.0001)
+    particle_friction: tuple[float, float, float] = (0.3, 0.005, 0.0001)
     particle_margin: float = 0.001
     particle_solref: tuple[float, float] = (0.008, 1.0)
     particle_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
@@ -236,9 +255,14 @@ class ExecConfig:
                 f"execute.time_step_traj ({self.time_step_traj}) must be a whole number of time steps "
                 f"({self.timestep}): the arm's set points change between steps"
             )
+        if self.rest_window_s < self.time_step_traj:
+            raise ConfigError(
+                f"execute.rest_window_s ({self.rest_window_s}) must not be below execute.time_step_traj "
+                f"({self.time_step_traj})"
+            )
         if self.cone == "pyramidal" and self.impratio > 1.0:
             raise ConfigError("execute.impratio > 1 needs execute.cone = elliptic (MuJoCo's guidance)")
-        for name in ("pad_condim", "particle_condim"):
+        for name in ("pad_condim", "object_condim", "particle_condim"):
             if getattr(self, name) not in (1, 3, 4, 6):
                 raise ConfigError(f"execute.{name} must be one of 1, 3, 4, 6, got {getattr(self, name)}")
         if not 0.0 < self.pour_fraction <= 1.0:

@@ -67,7 +67,8 @@ PHASE_OF_SEGMENT: dict[str, str] = {
 }
 """Phase of each planned segment name (pipeline segment names)."""
 
-_SLIP_PHASES = ("lift", "transport", "pour", "home")  # held phases where the grasp is judged
+_SLIP_PHASES = ("lift", "transport", "pour")  # held phases where the grasp's drift is judged
+_DROP_PHASES = (*_SLIP_PHASES, "home")  # held phases where the object must not leave the hand
 _SETTLE_S = 0.3  # rest of the scene before the arm moves [s]
 
 
@@ -322,15 +323,16 @@ class _Run:
                 dp = _norm(p_obj - self.T_start[:3, 3])
                 if reason := checks.knocked(dp, _angle_deg(R_obj, self.T_start[:3, :3]), cfg):
                     raise _Failed(reason)
-        elif self.phase in _SLIP_PHASES:
+        elif self.phase in _DROP_PHASES:
             sid = pm.grasp_site
             R_h = d.site_xmat[sid].reshape(3, 3)
             dp = _norm(R_h.T @ (p_obj - d.site_xpos[sid]) - self.T_hand_object[:3, 3])
-            da = _angle_deg(R_h @ self.T_hand_object[:3, :3], R_obj)
-            self.slip_m, self.slip_deg = max(self.slip_m, dp), max(self.slip_deg, da)
             if reason := checks.dropped(dp, cfg):
                 raise _Failed(reason)
-            self.slip_reason = self.slip_reason or checks.slipped(self.slip_m, self.slip_deg, cfg)
+            if self.phase in _SLIP_PHASES:
+                da = _angle_deg(R_h @ self.T_hand_object[:3, :3], R_obj)
+                self.slip_m, self.slip_deg = max(self.slip_m, dp), max(self.slip_deg, da)
+                self.slip_reason = self.slip_reason or checks.slipped(self.slip_m, self.slip_deg, cfg)
 
     @property
     def pouring(self) -> bool:
@@ -444,16 +446,30 @@ class _Run:
             self.advance(self.cfg.time_step_traj)
 
     def wait_rest(self) -> None:
-        """Wait until the object is at rest (``rest_timeout_s`` at most)."""
+        """Wait until the object is at rest (``rest_timeout_s`` at most).
+
+        At rest: its change of pose over the last ``rest_window_s``, divided by the window, is
+        below ``rest_speed`` and ``rest_angular_speed`` (a mean over the window, which the
+        solver's contact chatter at a standstill does not reach).
+        """
         cfg, pm = self.cfg, self.pm
         t0 = float(self.d.time)
+        history: list[tuple[float, np.ndarray]] = [(t0, object_pose(pm))]
         while True:
-            v = self.d.qvel[pm.object_dof : pm.object_dof + 6]
-            if checks.at_rest(float(np.linalg.norm(v[:3])), float(np.linalg.norm(v[3:])), cfg):
-                return
             if reason := checks.timed_out(float(self.d.time) - t0, cfg.rest_timeout_s):
                 raise _Failed(reason)
             self.advance(cfg.time_step_traj)
+            t, T = float(self.d.time), object_pose(pm)
+            history.append((t, T))
+            while len(history) > 1 and t - history[1][0] >= cfg.rest_window_s - 1e-9:
+                history.pop(0)
+            t_a, T_a = history[0]
+            if t - t_a < cfg.rest_window_s - 1e-9:
+                continue
+            speed = _norm(T[:3, 3] - T_a[:3, 3]) / (t - t_a)
+            angular = spatial.rotation_angle(T_a[:3, :3], T[:3, :3]) / (t - t_a)
+            if checks.at_rest(speed, angular, cfg):
+                return
 
 
 def execute(
@@ -514,6 +530,7 @@ def execute(
     T_s = spatial.validate_T(T_world_start, "T_world_start")
     T_ho_planned = spatial.inv_T(spatial.validate_T(T_object_hand, "T_object_hand"))
     run = _Run(pm, cfg, task)
+    pm.model.opt.noslip_iterations = 0  # on only while the object is carried (below)
     reset(pm, np.asarray(segments[0].path[0], dtype=float), pre, T_s, T_world_fixture, T_world_receiver)
     run.set_arm(np.asarray(segments[0].path[0], dtype=float), np.zeros(N_ARM))
     run.set_hand(pre)
@@ -547,6 +564,10 @@ def execute(
                 raise _Failed(run.slip_reason)  # the held phases are over: the grasp slipped
             if phase != run.phase:
                 run.begin(phase)
+            # No-slip iterations while the object is carried in the air only: pressed onto the
+            # table (place) an unslipping grasp stores the arm's push and flings the object when
+            # the hand opens.
+            pm.model.opt.noslip_iterations = cfg.noslip_iterations if held and phase in _DROP_PHASES else 0
             if phase == "pour":
                 run.pouring = True
             run.follow(np.asarray(seg.path, dtype=float))
@@ -567,6 +588,7 @@ def execute(
     except _Failed as f:
         reason = f.reason
     failed_phase = run.phase if reason else ""
+    pm.model.opt.noslip_iterations = cfg.noslip_iterations
     run.end()
     return _verdict(
         run, task, T_world_goal, T_world_receiver, reason, failed_phase, time.perf_counter() - wall0

@@ -476,7 +476,7 @@ def physics_spec(world: WorldSpec, cfg: ExecConfig, particles: bool | None = Non
         if g.contype or g.conaffinity:
             _set_bits(g, OBJECT_BITS)
             g.friction = list(cfg.object_friction)
-            g.condim = 3
+            g.condim = cfg.object_condim
     if world.receiver is not None:
         rec = load_object(world.receiver)
         rbody = spec.body("receiver")
