@@ -94,7 +94,8 @@ def first_feasible_pose(
     and a grasp stops at its first feasible one, i.e. the first with a collision-free IK
     solution. Existence is tested on the arm-angle grid ``psi_exist`` (a subset of ``psi``,
     coarser for speed), m_a is then counted on ``psi`` at the pose found. A kinematic pre-pass
-    (IK within limits, no collision) skips the poses a grasp cannot reach at all. The caller must
+    (IK within limits, no collision), computed a block of options at a time for the grasps still
+    searching, skips the poses a grasp cannot reach at all. The caller must
     not rely on the object's placement afterwards: this function moves it through the options.
 
     Args:
@@ -121,33 +122,41 @@ def first_feasible_pose(
     m_a = np.zeros(G, dtype=int)
     if G == 0 or K == 0:
         return index, m_a
-    # Kinematic pre-pass over all options × grasps at once.
-    ik = arm.ik_batch((opts[:, None] @ T_oh[None]).reshape(-1, 4, 4), psi_e)
-    ok = ik.ok.reshape(K, G, -1)
-    q_all = ik.q.reshape(K, G, ok.shape[-1], -1)
-    reach: np.ndarray = np.asarray(ok.any(axis=-1))
+    # Kinematic pre-pass, lazily: the IK of a block of options for the grasps still without a
+    # feasible pose (most grasps stop at one of the first options), blocks doubling from 4.
     todo = np.ones(G, dtype=bool)
-    for k in range(K):
-        cand = np.nonzero(todo & reach[k])[0]
-        if cand.size == 0:
-            if not todo.any():
-                break
-            continue
-        checker.world.set_object_pose(opts[k])
-        gi_local, ci = np.nonzero(ok[k, cand])
-        free = checker.free_mask(q_all[k, cand[gi_local], ci], pre[cand[gi_local]])
-        n_free = np.bincount(gi_local[free], minlength=cand.size)
-        hit_local = np.nonzero(n_free)[0]
-        if hit_local.size == 0:
-            continue
-        hit = cand[hit_local]
-        if reuse:
-            rest = (
-                arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi_rest).m_a if psi_rest.size else 0
-            )
-            m_a[hit] = n_free[hit_local] + rest
-        else:
-            m_a[hit] = arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi_f).m_a
-        index[hit] = k
-        todo[hit] = False
+    k0, size = 0, 4
+    while k0 < K and todo.any():
+        rows = np.nonzero(todo)[0]
+        block = opts[k0 : k0 + size]
+        ik = arm.ik_batch((block[:, None] @ T_oh[rows][None]).reshape(-1, 4, 4), psi_e)
+        ok = ik.ok.reshape(block.shape[0], rows.size, -1)
+        q_all = ik.q.reshape(block.shape[0], rows.size, ok.shape[-1], -1)
+        reach: np.ndarray = np.asarray(ok.any(axis=-1))
+        for j in range(block.shape[0]):
+            k = k0 + j
+            local = np.nonzero(todo[rows] & reach[j])[0]
+            if local.size == 0:
+                continue
+            cand = rows[local]
+            checker.world.set_object_pose(opts[k])
+            gi_local, ci = np.nonzero(ok[j, local])
+            free = checker.free_mask(q_all[j, local[gi_local], ci], pre[cand[gi_local]])
+            n_free = np.bincount(gi_local[free], minlength=cand.size)
+            hit_local = np.nonzero(n_free)[0]
+            if hit_local.size == 0:
+                continue
+            hit = cand[hit_local]
+            if reuse:
+                rest = (
+                    arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi_rest).m_a
+                    if psi_rest.size
+                    else 0
+                )
+                m_a[hit] = n_free[hit_local] + rest
+            else:
+                m_a[hit] = arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi_f).m_a
+            index[hit] = k
+            todo[hit] = False
+        k0, size = k0 + block.shape[0], 2 * size
     return index, m_a

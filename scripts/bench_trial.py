@@ -8,9 +8,18 @@ worker does once) and prints:
    published planning times (min..max of ``plan_time_s`` over its tables' start/goal/avg rows),
    with the ratio paper/ours;
 3. ranking time (median over the rows: m_a at the start, plus the goal guesses where the rule needs them);
-4. the split of a trial's wall time: ranking, planning, the rest (sampling, bookkeeping).
+4. the split of a trial's wall time: ranking, planning, the rest (sampling, bookkeeping);
+5. the unit of cost, the raw check: one ``mj_kinematics`` + ``mj_collision`` on the task model
+   [µs], and per trial its CPU time, the configurations asked, the MuJoCo checks run (split by
+   phase: m_a at the start, goal guesses, OMPL's line/solve/simplify/re-validation, straight
+   segments, goal configurations, the rest of planning) and the CPU time in check-equivalents
+   (CPU time / raw check cost), which cancels the machine and its load. Each trial is run
+   *before* (no check cache, every validation sample checked: ``planner.certify_margin_m=0``)
+   and *after* (the defaults: the per-trial cache of single checks, validation samples certified
+   by clearance), one after the other in one run: the columns side by side, and whether the
+   records (all non-time columns) are identical.
 
-Run: ``.venv/bin/python scripts/bench_trial.py [--trials 10] [--cores 1]`` (about a minute).
+Run: ``.venv/bin/python scripts/bench_trial.py [--trials 10] [--cores 1]`` (about two minutes).
 """
 
 from __future__ import annotations
@@ -21,6 +30,7 @@ import platform
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -88,8 +98,37 @@ def main() -> None:
         run_trial(settings, k)
     print(f"warm-up    {time.perf_counter() - t0:.1f} s (worlds, grasps, home configurations)")
 
-    rows, trials = [], []
+    from graspbench.experiment.trial import bench
+
+    raw_us = raw_check_us(bench(settings, keys(1)[0]).world)
+    from graspbench.vocabulary import TIME_COLUMNS
+
+    rows, trials, costs = [], [], []
+    same = 0
+    import dataclasses
+
+    before = dataclasses.replace(
+        settings, planner=dataclasses.replace(settings.planner, certify_margin_m=0.0)
+    )
+    for k in keys(len(PICK_PLACE_OBJECTS), WARMUP_TRIAL):
+        bench(before, k).checker._cache = None
+        run_trial(before, k)
     for k in keys(args.trials):
+        both = []
+        for cached, s_run in ((False, before), (True, settings)):  # the same trial both ways
+            checker = bench(s_run, k).checker
+            if not cached:
+                checker._cache = None
+            n0, m0, lab0 = checker.n_checks, checker.n_mujoco, checker.by_label.copy()
+            c0 = time.process_time()
+            r_c = run_trial(s_run, k)
+            cpu = time.process_time() - c0
+            both.append([{c: v for c, v in row.items() if c not in TIME_COLUMNS} for row in r_c])
+            costs.append(
+                {"task": k.task, "cached": cached, "cpu_s": cpu, "asked": checker.n_checks - n0,
+                 "mujoco": checker.n_mujoco - m0, **dict(checker.by_label - lab0)}
+            )  # fmt: skip
+        same += pd.DataFrame(both[0]).equals(pd.DataFrame(both[1]))  # NaN equals NaN here
         t = time.perf_counter()
         r = run_trial(settings, k)
         wall = time.perf_counter() - t
@@ -154,6 +193,56 @@ def main() -> None:
     reasons = df[~df["plan_success"].astype(bool)]["failure_reason"].value_counts()
     if len(reasons):
         print("\nfailure reasons: " + ", ".join(f"{k} {v}" for k, v in reasons.items()))
+    print_costs(pd.DataFrame(costs).fillna(0), raw_us)
+    print(f"\nrecords (non-time columns) identical before and after: {same} of {len(tr)} trials")
+
+
+def raw_check_us(world: object, n: int = 4000) -> float:
+    """CPU cost [µs] of one raw check (mj_kinematics + mj_collision) on a task model, best of 3."""
+    import mujoco
+
+    w: Any = world
+    rng = np.random.default_rng(0)
+    lim = w.joint_limits
+    Q = rng.uniform(lim[:, 0], lim[:, 1], size=(n, 7))
+    m, d = w.model, w.data
+    best = np.inf
+    for _ in range(3):
+        c0 = time.process_time()
+        for q in Q:
+            d.qpos[:7] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+        best = min(best, time.process_time() - c0)
+    return 1e6 * best / n
+
+
+PHASES = ("m_a start", "goal guesses", "ompl line", "ompl solve", "ompl simplify", "ompl revalidate",
+          "straight", "goal configs", "planning", "other")  # fmt: skip
+
+
+def print_costs(c: pd.DataFrame, raw_us: float) -> None:
+    """Checks and CPU per trial in check-equivalents, before and after the records-identical levers."""
+    print(f"\n== the unit of cost: one raw check on the task model = {raw_us:.2f} µs CPU")
+    print(f"   load average {os.getloadavg()[0]:.2f}; means per trial; 'eq' = CPU time / raw check cost")
+    print(f"{'task':<12}{'':>9}{'CPU [ms]':>10}{'eq':>9}{'asked':>9}{'MuJoCo':>9}{'MuJoCo/eq':>11}")
+    for task, g in [*c.groupby("task", sort=False), ("all", c)]:
+        for cached, h in g.groupby("cached"):
+            cpu = h["cpu_s"].mean()
+            eq = 1e6 * cpu / raw_us
+            label = "after" if cached else "before"
+            print(
+                f"{task:<12}{label:>9}{1e3 * cpu:>10.1f}{eq:>9.0f}{h['asked'].mean():>9.0f}"
+                f"{h['mujoco'].mean():>9.0f}{h['mujoco'].mean() / eq:>11.0%}"
+            )
+    print("\n   MuJoCo checks per trial by phase (all tasks)")
+    print(f"   {'phase':<18}{'before':>10}{'after':>10}{'after/before':>13}")
+    for ph in PHASES:
+        if ph not in c:
+            continue
+        a = c[~c["cached"]][ph].mean()
+        b = c[c["cached"]][ph].mean()
+        print(f"   {ph:<18}{a:>10.0f}{b:>10.0f}{(b / a if a else float('nan')):>13.2f}")
 
 
 if __name__ == "__main__":

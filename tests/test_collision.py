@@ -290,3 +290,92 @@ def test_sphere_table_contacts_match_numpy(sphere: str, min_centre_inside: int) 
         assert min(found) == pytest.approx(dist[k], abs=1e-6)
     for k in clear[:: max(1, len(clear) // 400)]:
         assert not any({a, b} == {sphere, "table_top"} for a, b, _ in checker.contacts(Q[k]))
+
+
+def test_the_cache_answers_as_mujoco_does_and_only_in_the_same_state(arm: Arm) -> None:
+    """Cached answers equal fresh MuJoCo checks; a repeated single query costs no check; a moved
+    object is seen."""
+    world = World(WorldSpec("master_chef_can"))
+    world.set_object_pose(T_START)
+    deep = spatial.make_T(np.eye(3), [0.0, 0.0, 0.08])  # the palm 8 cm further in: into the can
+    for g in generate_grasps(world.object_model, hand_check=world):
+        poses = np.stack([T_START @ g.T_object_hand, T_START @ g.T_object_hand @ deep])
+        ik = arm.ik_batch(poses, psi_grid(np.deg2rad(10.0)))
+        if ik.ok.all(axis=0).sum() >= 10:  # reachable at the grasp and inside the can
+            break
+    world.set_hand(g.preshape)
+    near = ik.q[ik.ok]  # at the grasp (free of the can) and inside it
+    rng = np.random.default_rng(3)
+    lim = world.joint_limits
+    Q = np.vstack([near, rng.uniform(lim[:, 0], lim[:, 1], size=(300, 7))])
+    raw, cached = CollisionChecker(world), CollisionChecker(world, cache=True)
+    expected = raw.free_mask(Q)
+    assert 0 < expected.sum() < len(Q)
+    assert np.array_equal(cached.free_mask(Q), expected)
+    singles = [cached.is_free(q) for q in Q[:40]]
+    n = cached.n_mujoco
+    assert singles == expected[:40].tolist()
+    assert [cached.is_free(q) for q in Q[:40]] == singles  # asked again: answered from the cache
+    assert np.array_equal(np.concatenate([cached.free_mask(Q[i : i + 4]) for i in range(0, 40, 4)]), singles)
+    assert cached.n_mujoco == n and cached.n_checks == len(Q) + 120
+    # Taking the object away and putting it back are new states: what it blocks is seen again.
+    world.hide_object()
+    without = raw.free_mask(near)
+    assert np.array_equal(cached.free_mask(near), without)
+    world.set_object_pose(T_START)
+    with_object = raw.free_mask(near)
+    assert np.array_equal(cached.free_mask(near), with_object)
+    assert (without & ~with_object).any()
+
+
+def test_small_batches_and_other_hands_leave_the_world_as_it_was(arm: Arm) -> None:
+    """Batches of a few rows (checked one by one) agree with the batch; a given hand is not kept."""
+    world = World(WorldSpec("master_chef_can"))
+    world.set_object_pose(T_START)
+    rng = np.random.default_rng(5)
+    lim = world.joint_limits
+    Q = rng.uniform(lim[:, 0], lim[:, 1], size=(400, 7))
+    hands = np.stack([hand_qpos_for_aperture(a) for a in rng.uniform(0.0, 0.12, size=400)])
+    for cache in (False, True):
+        checker = CollisionChecker(world, cache=cache)
+        full = checker.free_mask(Q, hands)
+        before = (world.q_hand, world.state)
+        small = np.concatenate([checker.free_mask(Q[i : i + 3], hands[i : i + 3]) for i in range(0, 400, 3)])
+        assert np.array_equal(small, full)
+        assert np.array_equal(world.q_hand, before[0]) and world.state == before[1]
+        shared = checker.free_mask(Q[:5], hands[0])
+        assert np.array_equal(shared, CollisionChecker(world).free_mask(Q[:5], np.tile(hands[0], (5, 1))))
+        assert np.array_equal(world.q_hand, before[0])
+
+
+@pytest.mark.parametrize("held", [False, True])
+def test_certified_path_validation_answers_as_every_sample_does(arm: Arm, held: bool) -> None:
+    """path_free equals free_mask(...).all() on 1 mm samples of lines through and past obstacles."""
+    from graspbench.robot.motion_bound import MotionBound
+
+    world = World(WorldSpec("master_chef_can", fixture="box"))
+    world.set_fixture_pose(spatial.make_T(np.eye(3), [0.45, 0.25, SC.table_top_z]))
+    g = generate_grasps(world.object_model, hand_check=world)[0]
+    world.set_hand(g.preshape)
+    if held:
+        world.attach(g.T_object_hand)
+    else:
+        world.set_object_pose(T_START)
+    bound = MotionBound(world.model)
+    rng = np.random.default_rng(11 + held)
+    lim = world.joint_limits
+    home = np.array([0.0, 0.3, 0.0, 1.6, 0.0, 1.2, 0.0])
+    checker = CollisionChecker(world)
+    verdicts, saved = [], 0
+    for _ in range(60):
+        a = home + rng.normal(0.0, 0.6, 7)
+        b = a + rng.normal(0.0, 0.5, 7)
+        P = np.clip(np.stack([a, b]), lim[:, 0], lim[:, 1])
+        S = bound.densify_cartesian(P, 0.001)
+        exact = bool(checker.free_mask(S).all())
+        m0 = checker.n_mujoco
+        assert checker.path_free(S, 0.001, 0.02) == exact
+        saved += len(S) - (checker.n_mujoco - m0)
+        verdicts.append(exact)
+    assert 5 <= sum(verdicts) <= 55  # both kinds of path are tested
+    assert saved > 0

@@ -199,7 +199,7 @@ def bench(settings: StudySettings, key: TrialKey) -> Bench:
                 robot=settings.robot,
             )
         )
-        checker = CollisionChecker(world)
+        checker = CollisionChecker(world, cache=True)
         gcfg = settings.grasps
         if key.task == "pour":  # a hand over the opening cannot pour
             gcfg = dataclasses.replace(gcfg, top_grasps=False)
@@ -293,7 +293,8 @@ def rank_instance(
     T_s = instance.T_world_start
     w.set_object_pose(T_s)
     t0 = time.perf_counter()
-    start = arm_metric(b.arm, b.checker, T_s, b.T_object_hand, b.preshapes, psi)
+    with b.checker.labelled("m_a start"):
+        start = arm_metric(b.arm, b.checker, T_s, b.T_object_hand, b.preshapes, psi)
     t_start = time.perf_counter() - t0
     G = start.m_a > 0
     if not np.any(G):
@@ -303,9 +304,10 @@ def rank_instance(
     goal_index = np.full(n, -1, dtype=int)
     m_a_goal = np.zeros(n, dtype=int)
     gi = np.nonzero(G)[0]
-    idx, mg = first_feasible_pose(
-        b.arm, b.checker, options, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist
-    )
+    with b.checker.labelled("goal guesses"):
+        idx, mg = first_feasible_pose(
+            b.arm, b.checker, options, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist
+        )
     goal_index[gi], m_a_goal[gi] = idx, mg
     t_goal = time.perf_counter() - t0
     w.set_object_pose(T_s)
@@ -402,15 +404,16 @@ def plan_grasp(
     )
     b.world.set_fixture_pose(state.T_world_fixture)
     b.world.set_receiver_pose(state.T_world_receiver)
-    outcome = b.planner.plan_task(
-        key.task,
-        state.T_world_start,
-        state.T_world_goal,
-        state.T_object_hand,
-        state.preshape,
-        ranking.start.solutions(g),
-        seed=plan_seed(key, g),
-    )
+    with b.checker.labelled("planning"):
+        outcome = b.planner.plan_task(
+            key.task,
+            state.T_world_start,
+            state.T_world_goal,
+            state.T_object_hand,
+            state.preshape,
+            ranking.start.solutions(g),
+            seed=plan_seed(key, g),
+        )
     return outcome, state
 
 

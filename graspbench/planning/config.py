@@ -37,6 +37,9 @@ class PlannerConfig:
         validate_step_m: Largest motion of any point of the robot (and of the held object)
             between two samples of the final validation of every path [m]
             (:meth:`~graspbench.robot.motion_bound.MotionBound.densify_cartesian`).
+        certify_margin_m: Clearance [m] by which that validation certifies runs of samples
+            instead of checking each (:meth:`~graspbench.world.collision.CollisionChecker.path_free`:
+            the same answer, fewer checks); 0 checks every sample.
         pregrasp_distance: Stand-off of the pre-grasp and retreat poses along the approach axis.
         lift_height: Height of the lift above the grasp and of the pre-place above the place pose.
         psi_step_deg: Arm-angle grid of the goal-configuration search [deg].
@@ -68,6 +71,7 @@ class PlannerConfig:
     replan_resolution: float = 0.0014
     path_step_rad: float = 0.02
     validate_step_m: float = 0.001
+    certify_margin_m: float = 0.02
     pregrasp_distance: float = 0.10
     lift_height: float = 0.10
     psi_step_deg: float = 10.0
@@ -102,7 +106,7 @@ class PlannerConfig:
                 f"planner.prepour_tilt_deg must be in [0, transport_cone_deg = {self.transport_cone_deg}], "
                 f"got {self.prepour_tilt_deg}"
             )
-        for name in ("pregrasp_distance", "lift_height", "tilt_clearance_m"):
+        for name in ("pregrasp_distance", "lift_height", "tilt_clearance_m", "certify_margin_m"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ConfigError(f"planner.{name} must be non-negative, got {v}")

@@ -282,6 +282,10 @@ def _seed_ompl(seed: int) -> None:
         ou.setLogLevel(level)
 
 
+def _no_stage(_: str) -> None:
+    """The default stage callback: nothing."""
+
+
 def _solve(
     checker: _Checker,
     qs: np.ndarray,
@@ -297,6 +301,7 @@ def _solve(
     max_checks: int | None,
     optimize: bool,
     simplify_checks: int = 4000,
+    stage: Callable[[str], None] = _no_stage,
 ) -> tuple[list[np.ndarray], Reason]:
     """Run OMPL; returns candidate vertex arrays (simplified first, then raw) and a failure reason."""
     dof = len(qs)
@@ -335,6 +340,7 @@ def _solve(
         n_limit = checker.n + int(max_checks)
         spent = ob.PlannerTerminationCondition(lambda: checker.n >= n_limit)
         ptc = ob.plannerOrTerminationCondition(ptc, spent)
+    stage("solve")
     status = ss.solve(ptc)
     if not ss.haveExactSolutionPath():
         approximate = status.getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION
@@ -353,6 +359,7 @@ def _solve(
     n_limit = checker.n + int(simplify_checks)
     t_end = time.perf_counter() + simplify_time_s
     spent = ob.PlannerTerminationCondition(lambda: checker.n >= n_limit or time.perf_counter() > t_end)
+    stage("simplify")
     ss.simplifySolution(spent)
     return [vertices(), raw], ""
 
@@ -375,6 +382,8 @@ def plan(
     optimize: bool = False,
     simplify_checks: int = 4000,
     densify_path: Callable[[np.ndarray], np.ndarray] | None = None,
+    samples_valid: Callable[[np.ndarray], bool] | None = None,
+    stage: Callable[[str], None] | None = None,
 ) -> PlanResult:
     """Plan a collision-free joint path from ``q_start`` to ``q_goal`` (see the module docstring).
 
@@ -400,6 +409,12 @@ def plan(
         densify_path: Optional samples of a path at which it is checked: (n, dof) rows → (m, dof)
             rows of the same piecewise-linear path, its first and last rows the path's; every row
             is checked if omitted.
+        samples_valid: Optional check of those samples (m - 2, dof) in order, all at once (e.g.
+            certified by clearance, :meth:`~graspbench.world.collision.CollisionChecker.path_free`);
+            ``free_mask`` (or ``is_valid``) on every sample if omitted. It counts as m - 2 checks.
+        stage: Optional callback told the stage whose checks follow: ``"line"`` (end points and
+            the straight line), ``"solve"``, ``"simplify"``, ``"revalidate"`` (e.g. to count the
+            checks per stage).
 
     Returns:
         The :class:`PlanResult`; ``path`` is densified at ``validate_step_rad``.
@@ -421,6 +436,9 @@ def plan(
     t0 = time.perf_counter()
     checker = _Checker(is_valid, free_mask, B[:, 0].copy(), B[:, 1].copy())
     dof = len(qs)
+    if stage is None:
+        stage = _no_stage
+    stage("line")
 
     def result(success: bool, path: np.ndarray | None, reason: Reason) -> PlanResult:
         out = np.empty((0, dof)) if path is None else path
@@ -436,7 +454,13 @@ def plan(
         # The rows first: a blocked path usually fails there, before its many finer samples.
         if not checker.all_free(path[1:-1]):
             return False
-        return densify_path is None or checker.all_free(np.asarray(densify_path(path), dtype=float)[1:-1])
+        if densify_path is None:
+            return True
+        samples = np.asarray(densify_path(path), dtype=float)[1:-1]
+        if samples_valid is None:
+            return checker.all_free(samples)
+        checker.n += len(samples)
+        return bool(samples_valid(samples))
 
     line = densify(np.stack([qs, qg]), validate_step_rad)
     if valid(line):
@@ -456,9 +480,11 @@ def plan(
         max_checks=max_checks,
         optimize=optimize,
         simplify_checks=simplify_checks,
+        stage=stage,
     )
     if not candidates:
         return result(False, None, reason)
+    stage("revalidate")
     for vertices in candidates:
         vertices[0], vertices[-1] = qs, qg
         dense = densify(vertices, validate_step_rad)

@@ -246,14 +246,26 @@ class TaskPlanner:
             out[cone] = self.checker.free_mask(Q[cone])
         return out
 
+    def samples_valid(self, S: npt.ArrayLike) -> bool:
+        """Whether consecutive validation samples (n, 7) of a path (:meth:`validation_samples`) are
+        all valid: upright where required, and collision-free, runs of them certified by clearance
+        (:meth:`~graspbench.world.collision.CollisionChecker.path_free`, the same answer as
+        checking each)."""
+        S = np.asarray(S, dtype=float)
+        cone = self._cone_mask(S)
+        if not bool(np.all(cone)):
+            self.checker.n_checks += int(np.count_nonzero(cone))  # asked, as by free_mask
+            return False
+        return self.checker.path_free(S, self.cfg.validate_step_m, self.cfg.certify_margin_m)
+
     def is_valid(self, q: npt.ArrayLike) -> bool:
         """Whether one configuration (7,) [rad] is valid: collision-free (and upright)."""
         if not self.checker.is_free(q):
             return False
         if self._cone is None:
             return True
-        # is_free leaves the world's data at q's kinematics: the grasp site's orientation is there.
         w = self.world
+        self.checker.forward(q)  # the answer may have come from the cache: the kinematics of q
         R = w.data.site_xmat[w.grasp_site_id].reshape(3, 3)
         return bool(R[2] @ self._cone.axis_hand >= self._cone.cos_max)
 
@@ -264,7 +276,7 @@ class TaskPlanner:
         lo, hi = self.bounds[:, 0], self.bounds[:, 1]
         if not bool(np.all((P >= lo) & (P <= hi))):
             return False
-        return bool(np.all(self.free_mask(self.validation_samples(P))))
+        return self.samples_valid(self.validation_samples(P))
 
     def _hand_points(self, q: np.ndarray) -> np.ndarray:
         """Points (n, 3) [m] on the boxes bounding the hand's collision geoms, in the grasp-site frame.
@@ -274,7 +286,7 @@ class TaskPlanner:
         the object, so any q gives the same points).
         """
         w, m, d = self.world, self.world.model, self.world.data
-        self.checker.is_free(q)  # leaves d at q's kinematics
+        self.checker.forward(q)
         R_s, p_s = d.site_xmat[w.grasp_site_id].reshape(3, 3), d.site_xpos[w.grasp_site_id]
         out = []
         for g in range(m.ngeom):
@@ -303,6 +315,11 @@ class TaskPlanner:
         resolutions = [self.cfg.resolution]
         if self.cfg.replan_resolution < self.cfg.resolution:
             resolutions.append(self.cfg.replan_resolution)
+
+        def stage(s: str) -> None:
+            self.checker.label = f"ompl {s}"
+
+        outer = self.checker.label
         for resolution in resolutions:
             res = plan(
                 self.is_valid,
@@ -321,7 +338,10 @@ class TaskPlanner:
                 # PRM and PRMstar search in a second thread and take no check budget.
                 max_checks=None if self._planner_name in ("PRM", "PRMstar") else self.cfg.max_checks,
                 densify_path=self.validation_samples,
+                samples_valid=self.samples_valid,
+                stage=stage,
             )
+            self.checker.label = outer
             if res.success or res.reason != "invalid_path":
                 break
         if not res.success:
@@ -350,7 +370,8 @@ class TaskPlanner:
         """
         why = ""
         for drift in (None, *PSI_DRIFTS):
-            path, cause = self._straight_once(q_from, poses, drift)
+            with self.checker.labelled("straight"):
+                path, cause = self._straight_once(q_from, poses, drift)
             if path is not None:
                 return path
             why = why or cause
@@ -377,7 +398,7 @@ class TaskPlanner:
         off = polyline_distance(self.arm.fk_analytic(S)[:, :3, 3], poses[:, :3, 3])
         if off.max() > cfg.straight_tolerance_m:
             return None, "off_line"
-        if not bool(np.all(self.free_mask(S))):
+        if not self.samples_valid(S):
             return None, "collision"
         return path, ""
 
@@ -399,7 +420,8 @@ class TaskPlanner:
         out: list[np.ndarray] = []
         for start in range(0, Q.shape[0], 2 * k):
             chunk = Q[start : start + 2 * k]
-            out.extend(chunk[self.checker.free_mask(chunk)])
+            with self.checker.labelled("goal configs"):
+                out.extend(chunk[self.checker.free_mask(chunk)])
             if len(out) >= k:
                 break
         return np.asarray(out[:k]).reshape(-1, 7)
@@ -417,7 +439,8 @@ class TaskPlanner:
         res = self.arm.ik_batch(T_hand, self.psi)
         ok = res.ok[0]
         Q, branch = res.q[0][ok], (np.arange(ok.size) % 8)[ok]
-        free = self.checker.free_mask(Q) if Q.shape[0] else np.zeros(0, dtype=bool)
+        with self.checker.labelled("goal configs"):
+            free = self.checker.free_mask(Q) if Q.shape[0] else np.zeros(0, dtype=bool)
         Q, branch = Q[free], branch[free]
         d = np.max(np.abs(Q - q_from), axis=1)
         order = np.lexsort((d, branch))  # by branch, nearest first within each

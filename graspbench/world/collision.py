@@ -6,10 +6,23 @@ against table, torso, fixtures, objects and receiver, arm self-collision, and in
 held object against everything but the hand.
 
 ``is_free`` runs ``mj_kinematics`` + ``mj_collision`` on one MjData; ``free_mask`` evaluates many
-configurations on MuJoCo's threaded batch (``mujoco.batch.Batch``), in chunks.
+configurations on MuJoCo's threaded batch (``mujoco.batch.Batch``), in chunks, and a few (up to
+:data:`SMALL_BATCH`) one by one, which is cheaper than a batch call.
+
+With ``cache=True`` the answer to a single query (``is_free``, and the rows of a small batch) is
+kept per configuration and world state (:attr:`~graspbench.world.scene.World.state`): a
+configuration asked again in the same state (OMPL's simplifier trying the same shortcut) is
+answered without MuJoCo. Large batches are not cached: their repeats are few (3 % in planning)
+and hashing every row costs more than the checks it would save.
+The answers are those MuJoCo gives, so records do not change; ``n_checks`` counts the
+configurations asked, ``n_mujoco`` the MuJoCo checks run, per :attr:`label`.
 """
 
 from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import mujoco
 import mujoco.batch
@@ -20,6 +33,27 @@ from graspbench.errors import ConfigError
 from graspbench.robot.arm import N_ARM
 from graspbench.world.scene import World
 
+SMALL_BATCH = 8
+"""Batches of at most this many configurations are checked one by one (cheaper than a batch call)."""
+
+CACHE_LIMIT = 500_000
+"""Cached answers kept at most; the cache is emptied when it would grow beyond."""
+
+
+def _revolves_about(m: mujoco.MjModel, d: mujoco.MjData, geom: int, joint: int) -> bool:
+    """True if a geom is a solid of revolution about a hinge's axis (sphere centred on it, or a
+    cylinder or capsule along it): turning the hinge leaves its shape where it is."""
+    axis, anchor = d.xaxis[joint], d.xanchor[joint]
+    off = d.geom_xpos[geom] - anchor
+    on_axis = float(np.linalg.norm(off - (off @ axis) * axis)) < 1e-9
+    t = int(m.geom_type[geom])
+    if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return on_axis
+    if t in (mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_CAPSULE):
+        z = d.geom_xmat[geom].reshape(3, 3)[:, 2]
+        return on_axis and abs(abs(float(z @ axis)) - 1.0) < 1e-9
+    return False
+
 
 class CollisionChecker:
     """Single and batched collision queries on one world.
@@ -29,9 +63,16 @@ class CollisionChecker:
             and held-object state at every call.
         chunk: Number of configurations evaluated per batched call.
         nthread: Threads of the batch (0: all cores).
+        cache: Keep the answers per configuration and world state (see the module docstring).
+
+    Attributes:
+        n_checks: Configurations asked (single or batched), cached or not.
+        n_mujoco: MuJoCo collision checks run.
+        label: Name under which the MuJoCo checks are counted in :attr:`by_label`.
+        by_label: MuJoCo checks per label (see :meth:`labelled`).
     """
 
-    def __init__(self, world: World, chunk: int = 2048, nthread: int = 0) -> None:
+    def __init__(self, world: World, chunk: int = 2048, nthread: int = 0, cache: bool = False) -> None:
         if chunk <= 0:
             raise ConfigError(f"collision chunk must be positive, got {chunk}")
         self.world = world
@@ -40,6 +81,53 @@ class CollisionChecker:
         self._batch: mujoco.batch.Batch | None = None
         self._batch_version = -1
         self.n_checks = 0
+        self.n_mujoco = 0
+        self.label = "other"
+        self.by_label: Counter[str] = Counter()
+        self._cache: dict[bytes, bool] | None = {} if cache else None
+        self._cache_state = -1
+        self._groups: np.ndarray | None = None
+        self._groups_version = -1
+
+    @contextmanager
+    def labelled(self, label: str) -> Iterator[None]:
+        """Count the MuJoCo checks made inside the block under ``label``."""
+        outer, self.label = self.label, label
+        try:
+            yield
+        finally:
+            self.label = outer
+
+    def _answers(self) -> dict[bytes, bool] | None:
+        """The cache of the world's current state (``None`` without a cache)."""
+        c = self._cache
+        if c is None:
+            return None
+        if self._cache_state != self.world.state:
+            # Answers are keyed by configuration within one state; a state is never seen again
+            # once left, except through the same identifier: keep one state's answers at a time.
+            c.clear()
+            self._cache_state = self.world.state
+        elif len(c) >= CACHE_LIMIT:
+            c.clear()
+        return c
+
+    def _run(self, q: npt.ArrayLike) -> bool:
+        """One MuJoCo check at the world's current state; leaves ``world.data`` at q's kinematics."""
+        w = self.world
+        d = w.data
+        d.qpos[:N_ARM] = q
+        mujoco.mj_kinematics(w.model, d)
+        mujoco.mj_collision(w.model, d)
+        self.n_mujoco += 1
+        self.by_label[self.label] += 1
+        return d.ncon == 0
+
+    def forward(self, q: npt.ArrayLike) -> None:
+        """Put ``world.data`` at the kinematics of ``q`` (7,) [rad] (no collision check counted)."""
+        w = self.world
+        w.data.qpos[:N_ARM] = q
+        mujoco.mj_kinematics(w.model, w.data)
 
     # ---------------------------------------------------------------- single
     def is_free(self, q: npt.ArrayLike, q_hand: npt.ArrayLike | None = None) -> bool:
@@ -50,18 +138,21 @@ class CollisionChecker:
             q_hand: Finger joint values; if given they become the world's hand configuration.
         """
         w = self.world
-        d = w.data  # holds the current mocap poses and hand configuration: nothing to copy
-        if q_hand is not None:
-            d.qpos[w.hand_qpos_adr] = q_hand
-        d.qpos[:N_ARM] = q
-        mujoco.mj_kinematics(w.model, d)
-        mujoco.mj_collision(w.model, d)
+        if q_hand is not None and not np.array_equal(w.data.qpos[w.hand_qpos_adr], q_hand):
+            w.set_hand(q_hand)
         self.n_checks += 1
-        return d.ncon == 0
+        cache = self._answers()
+        if cache is None:
+            return self._run(q)
+        key = np.asarray(q, dtype=float).tobytes()
+        hit = cache.get(key)
+        if hit is None:
+            hit = cache[key] = self._run(q)
+        return hit
 
     def contacts(self, q: npt.ArrayLike) -> list[tuple[str, str, float]]:
         """The contacts at ``q``: (geom 1 name or body name, geom 2 ..., distance [m]) for debugging."""
-        self.is_free(q)
+        self._run(q)
         m, d = self.world.model, self.world.data
         out = []
         for c in d.contact[: d.ncon]:
@@ -106,10 +197,122 @@ class CollisionChecker:
         if n == 0:
             return out
         w = self.world
-        hand = w.data.qpos[w.hand_qpos_adr] if q_hand is None else np.asarray(q_hand, dtype=float)
+        current = w.data.qpos[w.hand_qpos_adr]
+        hand = current if q_hand is None else np.asarray(q_hand, dtype=float)
         per_config_hand = hand.ndim == 2
         if per_config_hand and hand.shape[0] != n:
             raise ConfigError(f"q_hand has {hand.shape[0]} rows for {n} configurations")
+        self.n_checks += n
+        if per_config_hand or not np.array_equal(hand, current):
+            # Another hand than the world's (left as it is): MuJoCo alone, no cache.
+            if n > SMALL_BATCH:
+                return self._batch_mask(Q, hand, per_config_hand)
+            H = hand if per_config_hand else np.broadcast_to(hand, (n, hand.size))
+            kept = current.copy()
+            try:
+                for i in range(n):
+                    w.data.qpos[w.hand_qpos_adr] = H[i]
+                    out[i] = self._run(Q[i])
+            finally:
+                w.data.qpos[w.hand_qpos_adr] = kept
+            return out
+        if n > SMALL_BATCH:
+            return self._batch_mask(Q, hand, False)
+        self.n_checks -= n  # counted by is_free
+        return np.array([self.is_free(q) for q in Q], dtype=bool)
+
+    def path_free(self, S: npt.ArrayLike, step_m: float, margin_m: float) -> bool:
+        """Whether every sample of a path is collision-free, certifying most of them by clearance.
+
+        The samples must be consecutive along a path on which no point of the robot (or of the
+        object it holds) moves more than ``step_m`` from one sample to the next. A sample found
+        free with every geom inflated by ``margin_m`` (MuJoCo's contact margin) has that clearance
+        to everything, except for pairs whose distance no arm motion changes (both static, or both
+        moved by the last arm joint: the hand, its fingers and what it holds), which the check at
+        the sample itself clears. Within ``k = floor(margin_m / (2 step_m))`` samples of it no
+        point has moved more than ``margin_m / 2``, so no pair (robot–world or robot–robot) can
+        touch there. Every sample is either so certified or checked as by :meth:`free_mask`:
+        the answer is that of ``free_mask(S).all()``, at a fraction of its checks where the path
+        keeps its distance.
+
+        Args:
+            S: (n, 7) consecutive samples of a path [rad].
+            step_m: Bound on any point's motion between consecutive samples [m].
+            margin_m: Clearance of a certifying check [m] (0: every sample is checked).
+
+        Returns:
+            True if all samples are free. ``n_checks`` grows by n (the samples asked).
+        """
+        S = np.asarray(S, dtype=float)
+        n = S.shape[0]
+        if n == 0:
+            return True
+        k = int(np.floor(0.5 * margin_m / step_m + 1e-9)) if margin_m > 0 and step_m > 0 else 0
+        if k < 1 or n <= 2 * k + 1:
+            return bool(self.free_mask(S).all())
+        centres = np.minimum(np.arange(k, n + k, 2 * k + 1), n - 1)
+        m, d = self.world.model, self.world.data
+        group = self._rigid_groups()  # per geom
+        margins = m.geom_margin.copy()
+        clear = np.zeros(centres.size, dtype=bool)
+        m.geom_margin[:] = margins + margin_m
+        try:
+            for i, c in enumerate(centres.tolist()):
+                if self._run(S[c]):
+                    clear[i] = True
+                    continue
+                # Pairs that keep their distance along any arm path (both static, or both on the
+                # last link with the hand and what it holds) are no nearer elsewhere: a margin
+                # contact between them is no obstacle, a penetration is.
+                n_con = d.ncon
+                pair = d.contact.geom[:n_con]
+                ga, gb2 = group[pair[:, 0]], group[pair[:, 1]]
+                exact = np.maximum(margins[pair[:, 0]], margins[pair[:, 1]])  # MuJoCo's contact margin
+                rigid = (ga == gb2) & (ga != 1) & (d.contact.dist[:n_con] >= exact)
+                clear[i] = bool(rigid.all())
+        finally:
+            m.geom_margin[:] = margins
+        covered = np.zeros(n, dtype=bool)
+        for c in centres[clear].tolist():
+            covered[max(c - k, 0) : c + k + 1] = True
+        rest = np.nonzero(~covered)[0]
+        self.n_checks += n - rest.size
+        return bool(self.free_mask(S[rest]).all()) if rest.size else True
+
+    def _rigid_groups(self) -> np.ndarray:
+        """(ngeom,) 0: static (moved by no arm joint, or a solid of revolution about the axis of
+        the first joint that alone moves it); 2: moved by the last arm joint (rigid with the hand);
+        1: the links in between (moved relative to one another)."""
+        if self._groups is None or self._groups_version != self.world.version:
+            m, w = self.world.model, self.world
+            joints = w.arm_joint_ids
+            body_of_joint = m.jnt_bodyid[joints]
+            last = int(body_of_joint[-1])
+            d = mujoco.MjData(m)
+            mujoco.mj_kinematics(m, d)
+            group = np.zeros(m.ngeom, dtype=int)
+            for g in range(m.ngeom):
+                chain, a = set(), int(m.geom_bodyid[g])
+                while a > 0:
+                    chain.add(a)
+                    a = int(m.body_parentid[a])
+                moved_by = [
+                    j for j, b in zip(joints.tolist(), body_of_joint.tolist(), strict=True) if b in chain
+                ]
+                if last in chain:
+                    group[g] = 2
+                elif moved_by == [int(joints[0])] and _revolves_about(m, d, g, moved_by[0]):
+                    group[g] = 0  # turning about its own axis, it keeps every distance
+                else:
+                    group[g] = 1 if moved_by else 0
+            self._groups, self._groups_version = group, self.world.version
+        return self._groups
+
+    def _batch_mask(self, Q: np.ndarray, hand: np.ndarray, per_config_hand: bool) -> np.ndarray:
+        """MuJoCo's answers for the rows of Q on the batch (hand per row or shared)."""
+        w = self.world
+        n = Q.shape[0]
+        out = np.zeros(n, dtype=bool)
         batch = self._ensure_batch()
         self._mocap_pos[:] = w.data.mocap_pos
         self._mocap_quat[:] = w.data.mocap_quat
@@ -124,5 +327,6 @@ class CollisionChecker:
             ids = None if k == self.chunk else np.arange(k)
             batch.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_POS)
             out[start:stop] = self._ncon[:k] == 0
-        self.n_checks += n
+        self.n_mujoco += n
+        self.by_label[self.label] += n
         return out

@@ -13,6 +13,7 @@ counts exactly the contacts that involve the robot or what it holds.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -289,6 +290,10 @@ def _subtree_names(body: mujoco.MjsBody) -> set[str]:
     return out
 
 
+_STATES = itertools.count()
+"""Source of :attr:`World.state` identifiers (shared by all worlds of the process)."""
+
+
 class World:
     """A compiled task scene with handles to the parts that change between trials.
 
@@ -301,6 +306,8 @@ class World:
         model: The compiled MjModel (its held-object fields are edited at run time).
         data: An MjData for single queries.
         version: Incremented whenever a model field is edited, so batched users can refresh.
+        state: Identifier of the collision state (mocap poses, hand, held object), new on every
+            change and never reused, in this process: equal ``state`` means equal answers.
         object_model: The manipulated catalog object.
         receiver_model: The pouring receiver, or ``None``.
         joint_limits: (7, 2) lower/upper arm joint limits [rad].
@@ -320,6 +327,7 @@ class World:
         self.data = mujoco.MjData(self.model)
         self._probe_data = mujoco.MjData(self.model)
         self.version = 0
+        self.state = next(_STATES)
         m = self.model
         self.object_model: ObjectModel = load_object(world.object)
         self.receiver_model: ObjectModel | None = load_object(world.receiver) if world.receiver else None
@@ -365,6 +373,7 @@ class World:
         return spatial.make_T(self.data.xmat[body_id].reshape(3, 3), self.data.xpos[body_id])
 
     def _set_mocap(self, mocap_id: int, T_world_body: npt.ArrayLike | None) -> None:
+        self.state = next(_STATES)
         if T_world_body is None:
             self.data.mocap_pos[mocap_id] = PARK_POS
             self.data.mocap_quat[mocap_id] = (1.0, 0.0, 0.0, 0.0)
@@ -450,6 +459,7 @@ class World:
         self.hide_object()
         self.held = True
         self.version += 1
+        self.state = next(_STATES)
 
     def detach(self) -> None:
         """Release the held object (its copy under the hand stops colliding)."""
@@ -460,6 +470,7 @@ class World:
         m.body_pos[self.held_body_id] = (0.0, 0.0, 1.0)
         self.held = False
         self.version += 1
+        self.state = next(_STATES)
 
     # ----------------------------------------------------------------- robot state
     def set_hand(self, q_hand: npt.ArrayLike) -> None:
@@ -470,6 +481,7 @@ class World:
                 f"hand configuration must have {self.hand_qpos_adr.size} values, got {q_hand.shape}"
             )
         self.data.qpos[self.hand_qpos_adr] = q_hand
+        self.state = next(_STATES)
 
     @property
     def q_hand(self) -> np.ndarray:
