@@ -87,7 +87,6 @@ class CollisionChecker:
         self._cache: dict[bytes, bool] | None = {} if cache else None
         self._cache_state = -1
         self._groups: np.ndarray | None = None
-        self._groups_version = -1
 
     @contextmanager
     def labelled(self, label: str) -> Iterator[None]:
@@ -283,7 +282,9 @@ class CollisionChecker:
         """(ngeom,) 0: static (moved by no arm joint, or a solid of revolution about the axis of
         the first joint that alone moves it); 2: moved by the last arm joint (rigid with the hand);
         1: the links in between (moved relative to one another)."""
-        if self._groups is None or self._groups_version != self.world.version:
+        # The groups depend on the kinematic tree and the geoms' shapes, which no run-time edit of
+        # the world changes (attaching moves the held body within the hand's group).
+        if self._groups is None:
             m, w = self.world.model, self.world
             joints = w.arm_joint_ids
             body_of_joint = m.jnt_bodyid[joints]
@@ -305,7 +306,7 @@ class CollisionChecker:
                     group[g] = 0  # turning about its own axis, it keeps every distance
                 else:
                     group[g] = 1 if moved_by else 0
-            self._groups, self._groups_version = group, self.world.version
+            self._groups = group
         return self._groups
 
     def _batch_mask(self, Q: np.ndarray, hand: np.ndarray, per_config_hand: bool) -> np.ndarray:
