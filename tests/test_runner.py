@@ -306,3 +306,29 @@ def test_bad_arguments_fail_before_anything_runs(tmp_path: Path, monkeypatch: py
     with pytest.raises(ConfigError, match=r"pip install graspbench\[ray\]"):
         run_study(keys, toy_trial, ToySettings(), store, executor="ray", progress=False)
     assert len(store) == 0
+
+
+def threads_trial(settings: ToySettings, key: TrialKey) -> list[dict]:
+    """A toy trial that records the batch threads a new collision checker of this worker gets."""
+    from graspbench.world import collision
+
+    rows = toy_trial(settings, key)
+    for row in rows:
+        row["n_checks"] = collision.BATCH_THREADS
+    return rows
+
+
+@pytest.mark.parametrize("fills", [True, False])
+def test_workers_that_fill_the_cores_batch_on_one_thread(tmp_path: Path, fills: bool) -> None:
+    cores = os.cpu_count() or 1
+    if not fills and cores < 2:
+        pytest.fail("this machine has one core: a pool that leaves a core free cannot be tested")
+    store = RecordStore(tmp_path, STUDY)
+    try:
+        run_study(
+            make_keys(2), threads_trial, ToySettings(), store, workers=cores if fills else 1, progress=False
+        )
+        threads = set(store.frame()["n_checks"].tolist())
+    finally:
+        store.close()
+    assert threads == ({1} if fills else {0})

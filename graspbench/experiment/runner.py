@@ -136,10 +136,14 @@ def _watch_parent() -> None:
     threading.Thread(target=watch, name="graspbench-parent-watch", daemon=True).start()
 
 
-def _init_worker(trial_fn: TrialFn, settings: Any, init_fn: InitFn | None) -> None:
+def _init_worker(trial_fn: TrialFn, settings: Any, init_fn: InitFn | None, fills_cores: bool = False) -> None:
     global _worker_trial_fn, _worker_settings
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the runner's to handle; it ends the workers
     _watch_parent()
+    if fills_cores:  # one MuJoCo batch thread per worker: the other cores run the other workers
+        from graspbench.world import collision
+
+        collision.BATCH_THREADS = 1
     _worker_trial_fn, _worker_settings = trial_fn, settings
     if init_fn is not None:
         init_fn(settings)
@@ -261,7 +265,10 @@ def _run_local(
 
     def new_pool(n: int) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(
-            max_workers=n, mp_context=ctx, initializer=_init_worker, initargs=(trial_fn, settings, init_fn)
+            max_workers=n,
+            mp_context=ctx,
+            initializer=_init_worker,
+            initargs=(trial_fn, settings, init_fn, n >= (os.cpu_count() or 1)),
         )
 
     queue = deque(todo)

@@ -36,6 +36,10 @@ from graspbench.world.scene import World
 SMALL_BATCH = 8
 """Batches of at most this many configurations are checked one by one (cheaper than a batch call)."""
 
+BATCH_THREADS = 0
+"""Threads of a new checker's batch when it is given none (0: all cores). A study's worker
+processes set 1 when they fill the cores: another thread per batch then only adds overhead."""
+
 CACHE_LIMIT = 500_000
 """Cached answers kept at most; the cache is emptied when it would grow beyond."""
 
@@ -62,7 +66,7 @@ class CollisionChecker:
         world: The compiled scene. The checker reads its current mocap poses, hand configuration
             and held-object state at every call.
         chunk: Number of configurations evaluated per batched call.
-        nthread: Threads of the batch (0: all cores).
+        nthread: Threads of the batch (0: all cores; ``None``: :data:`BATCH_THREADS`).
         cache: Keep the answers per configuration and world state (see the module docstring).
 
     Attributes:
@@ -72,12 +76,14 @@ class CollisionChecker:
         by_label: MuJoCo checks per label (see :meth:`labelled`).
     """
 
-    def __init__(self, world: World, chunk: int = 2048, nthread: int = 0, cache: bool = False) -> None:
+    def __init__(
+        self, world: World, chunk: int = 2048, nthread: int | None = None, cache: bool = False
+    ) -> None:
         if chunk <= 0:
             raise ConfigError(f"collision chunk must be positive, got {chunk}")
         self.world = world
         self.chunk = int(chunk)
-        self.nthread = int(nthread)
+        self.nthread = BATCH_THREADS if nthread is None else int(nthread)
         self._batch: mujoco.batch.Batch | None = None
         self._batch_version = -1
         self.n_checks = 0
