@@ -94,6 +94,14 @@ RECORD_SCHEMA: tuple[Column, ...] = (
     Column("n_feasible", "Int64", "count", "candidates with m_a > 0 at the start (the set G)"),
     Column("n_checks", "Int64", "count", "collision checks spent planning the selected grasp"),
     Column("segment_times_s", "str", "s", "JSON object: segment name -> planning time"),
+    Column(
+        "ompl_runs",
+        "str",
+        "json",
+        "JSON list, one entry per joint-space segment planned: segment, planner, status (exact, "
+        "timeout, approximate, invalid_start, invalid_goal, invalid_path), solved, line (the straight "
+        "joint-space line sufficed), attempts, time_s, checks, length_rad",
+    ),
     Column("error", "str", "", "'ExceptionType: message' when the trial raised; missing otherwise"),
     # The executed verdict (``execute=physics``); every column below is missing with ``execute=none``.
     Column(
@@ -164,11 +172,15 @@ RECORD_COLUMNS: tuple[str, ...] = tuple(c.name for c in RECORD_SCHEMA)
 COLUMN: MappingProxyType[str, Column] = MappingProxyType({c.name: c for c in RECORD_SCHEMA})
 """Columns by name."""
 
-TIME_COLUMNS: tuple[str, ...] = ("plan_time_s", "rank_time_s", "segment_times_s", "exec_wall_s")
+TIME_COLUMNS: tuple[str, ...] = ("plan_time_s", "rank_time_s", "segment_times_s", "ompl_runs", "exec_wall_s")
 """Wall-time columns: the only columns that differ between two runs of the same trial."""
 
 EXEC_COLUMNS: tuple[str, ...] = RECORD_COLUMNS[RECORD_COLUMNS.index("exec_success") :]
 """Columns of the executed verdict: filled with ``execute=physics``, missing with ``execute=none``."""
+
+LATER_COLUMNS: tuple[str, ...] = ("ompl_runs",)
+"""Columns added after records were first committed: records written before lack them (read as
+missing)."""
 
 LEGACY_COLUMNS: MappingProxyType[str, str] = MappingProxyType({"success": "plan_success"})
 """Old column name -> its name today: records written before the executed verdict existed call

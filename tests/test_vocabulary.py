@@ -92,9 +92,9 @@ def test_committed_records_use_only_the_vocabulary() -> None:
 
     df = upgrade_columns(pd.read_parquet(README.parent / "results" / "paper" / "records.parquet"))
     if "exec_success" not in df.columns:  # made before the executed verdict existed (execute=none)
-        assert set(v.RECORD_COLUMNS) - set(v.EXEC_COLUMNS) <= set(df.columns)
+        assert set(v.RECORD_COLUMNS) - set(v.EXEC_COLUMNS) - set(v.LATER_COLUMNS) <= set(df.columns)
     else:
-        assert set(v.RECORD_COLUMNS) <= set(df.columns)
+        assert set(v.RECORD_COLUMNS) - set(v.LATER_COLUMNS) <= set(df.columns)
         bad = {r for r in df["exec_failure_reason"].dropna() if not v.is_failure_reason(r)}
         assert not bad, f"executed failure reasons outside the vocabulary: {sorted(bad)}"
     bad = {r for r in df["failure_reason"].fillna("") if not v.is_failure_reason(r)}

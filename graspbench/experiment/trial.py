@@ -604,6 +604,7 @@ _EMPTY_ROW: dict[str, Any] = {
     "n_feasible": 0,
     "n_checks": 0,
     "segment_times_s": "{}",
+    "ompl_runs": "[]",
     "error": "",
     **dict.fromkeys(EXEC_COLUMNS),  # missing unless the trial executes
 }
@@ -677,6 +678,7 @@ def rows_of(result: TrialResult) -> list[dict[str, Any]]:
                 segment_times_s=json.dumps(
                     {k: round(v, 6) for k, v in out.segment_times_s.items()}, sort_keys=True
                 ),
+                ompl_runs=json.dumps(list(out.ompl_runs), allow_nan=False),
                 **_exec_values(result, s, out.failure_reason),
             )
         )

@@ -33,6 +33,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -41,7 +42,7 @@ from graspbench import spatial
 from graspbench.errors import ConfigError
 from graspbench.planning.cartesian import follow_poses, line_poses, polyline_distance
 from graspbench.planning.config import PlannerConfig
-from graspbench.planning.ompl import densify, plan
+from graspbench.planning.ompl import densify, path_length, plan
 from graspbench.robot.arm import Arm
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.robot.motion_bound import MotionBound
@@ -90,6 +91,10 @@ class Outcome:
         segment_times_s: Time per segment name [s] (including IK choice before it).
         n_checks: Collision checks performed.
         segments: The planned segments (empty on failure).
+        ompl_runs: One entry per joint-space segment given to the planner, in order (the failing
+            one last on failure): ``segment``, ``planner``, ``status`` (``exact`` or the planner's
+            failure reason), ``solved``, ``line`` (the straight line sufficed), ``attempts``,
+            ``time_s``, ``checks``, ``length_rad`` (joint-space length of the path, NaN unsolved).
     """
 
     success: bool
@@ -99,6 +104,7 @@ class Outcome:
     segment_times_s: dict[str, float]
     n_checks: int
     segments: tuple[Segment, ...] = field(default=(), repr=False)
+    ompl_runs: tuple[dict[str, Any], ...] = field(default=(), repr=False)
 
     @property
     def path(self) -> np.ndarray:
@@ -186,6 +192,7 @@ class TaskPlanner:
         self._bound: MotionBound | None = None
         self._cone: _Cone | None = None
         self._pour_geometry: PourGeometry | None = None
+        self._runs: list[dict[str, Any]] = []
 
     # ------------------------------------------------------------------ validity
     def hold(self, T_object_hand: npt.ArrayLike | None = None, upright: bool = False) -> None:
@@ -320,6 +327,7 @@ class TaskPlanner:
             self.checker.label = f"ompl {s}"
 
         outer = self.checker.label
+        time_s, checks, attempts = 0.0, 0, 0
         for resolution in resolutions:
             res = plan(
                 self.is_valid,
@@ -342,8 +350,23 @@ class TaskPlanner:
                 stage=stage,
             )
             self.checker.label = outer
+            time_s, checks, attempts = time_s + res.plan_time_s, checks + res.n_checks, attempts + 1
             if res.success or res.reason != "invalid_path":
                 break
+        line = densify(np.stack([qa, qb]), self.cfg.path_step_rad)
+        self._runs.append(
+            {
+                "segment": name,
+                "planner": self._planner_name,
+                "status": res.reason or "exact",
+                "solved": bool(res.success),
+                "line": bool(res.success and res.path.shape == line.shape and np.array_equal(res.path, line)),
+                "attempts": attempts,
+                "time_s": round(time_s, 6),
+                "checks": int(checks),
+                "length_rad": round(path_length(res.path), 9) if res.success else None,
+            }
+        )
         if not res.success:
             raise _Fail(_OMPL_REASONS[res.reason], name)
         return res.path
@@ -478,6 +501,7 @@ class TaskPlanner:
         t0 = time.perf_counter()
         times: dict[str, float] = {}
         segments: list[Segment] = []
+        self._runs = []
         n0 = self.checker.n_checks
         w = self.world
         T_s = np.asarray(T_world_start, dtype=float)
@@ -546,6 +570,7 @@ class TaskPlanner:
                 plan_time_s=time.perf_counter() - t0,
                 segment_times_s=times,
                 n_checks=self.checker.n_checks - n0,
+                ompl_runs=tuple(self._runs),
             )
         self.hold(None)
         path = np.concatenate([s.path for s in segments])
@@ -557,6 +582,7 @@ class TaskPlanner:
             segment_times_s=times,
             n_checks=self.checker.n_checks - n0,
             segments=tuple(segments),
+            ompl_runs=tuple(self._runs),
         )
 
     def _place(
