@@ -234,55 +234,70 @@ class CollisionChecker:
         free with every geom inflated by ``margin_m`` (MuJoCo's contact margin) has that clearance
         to everything, except for pairs whose distance no arm motion changes (both static, or both
         moved by the last arm joint: the hand, its fingers and what it holds), which the check at
-        the sample itself clears. Within ``k = floor(margin_m / (2 step_m))`` samples of it no
-        point has moved more than ``margin_m / 2``, so no pair (robot–world or robot–robot) can
-        touch there. Every sample is either so certified or checked as by :meth:`free_mask`:
-        the answer is that of ``free_mask(S).all()``, at a fraction of its checks where the path
-        keeps its distance.
+        the sample itself clears. Within ``k`` samples of it no point has moved more than
+        ``k step_m``, so with a margin of ``2 k step_m`` no pair (robot–world or robot–robot) can
+        touch there. The samples are tiled into windows of at most ``2 k + 1`` with
+        ``k = floor(margin_m / (2 step_m))``; a window whose middle sample is not so clear has
+        that sample checked exactly and is split in two, down to single samples. The answer is
+        that of ``free_mask(S).all()`` (it stops at the first colliding sample), at a fraction of
+        its checks where the path keeps its distance.
 
         Args:
             S: (n, 7) consecutive samples of a path [rad].
             step_m: Bound on any point's motion between consecutive samples [m].
-            margin_m: Clearance of a certifying check [m] (0: every sample is checked).
+            margin_m: Largest clearance of a certifying check [m] (0: every sample is checked).
 
         Returns:
             True if all samples are free. ``n_checks`` grows by n (the samples asked).
         """
         S = np.asarray(S, dtype=float)
         n = S.shape[0]
+        self.n_checks += n
         if n == 0:
             return True
-        k = int(np.floor(0.5 * margin_m / step_m + 1e-9)) if margin_m > 0 and step_m > 0 else 0
-        if k < 1 or n <= 2 * k + 1:
+        k_max = int(np.floor(0.5 * margin_m / step_m + 1e-9)) if margin_m > 0 and step_m > 0 else 0
+        if k_max < 1:
+            self.n_checks -= n  # counted by free_mask
             return bool(self.free_mask(S).all())
-        centres = np.minimum(np.arange(k, n + k, 2 * k + 1), n - 1)
-        m, d = self.world.model, self.world.data
+        m = self.world.model
         group = self._rigid_groups()  # per geom
         margins = m.geom_margin.copy()
-        clear = np.zeros(centres.size, dtype=bool)
-        m.geom_margin[:] = margins + margin_m
+        # Windows of samples [lo, hi], each certified at its middle sample or split in two.
+        windows = [(lo, min(lo + 2 * k_max, n - 1)) for lo in range(0, n, 2 * k_max + 1)]
         try:
-            for i, c in enumerate(centres.tolist()):
-                if self._run(S[c]):
-                    clear[i] = True
-                    continue
-                # Pairs that keep their distance along any arm path (both static, or both on the
-                # last link with the hand and what it holds) are no nearer elsewhere: a margin
-                # contact between them is no obstacle, a penetration is.
-                n_con = d.ncon
-                pair = d.contact.geom[:n_con]
-                ga, gb2 = group[pair[:, 0]], group[pair[:, 1]]
-                exact = np.maximum(margins[pair[:, 0]], margins[pair[:, 1]])  # MuJoCo's contact margin
-                rigid = (ga == gb2) & (ga != 1) & (d.contact.dist[:n_con] >= exact)
-                clear[i] = bool(rigid.all())
+            while windows:
+                lo, hi = windows.pop()
+                c = (lo + hi) // 2
+                k = max(c - lo, hi - c)
+                if k > 0:
+                    m.geom_margin[:] = margins + 2.0 * k * step_m
+                    clear = self._clear(S[c], group, margins)
+                    m.geom_margin[:] = margins
+                    if clear:
+                        continue
+                if not self._run(S[c]):
+                    return False
+                if c > lo:
+                    windows.append((lo, c - 1))
+                if c < hi:
+                    windows.append((c + 1, hi))
         finally:
             m.geom_margin[:] = margins
-        covered = np.zeros(n, dtype=bool)
-        for c in centres[clear].tolist():
-            covered[max(c - k, 0) : c + k + 1] = True
-        rest = np.nonzero(~covered)[0]
-        self.n_checks += n - rest.size
-        return bool(self.free_mask(S[rest]).all()) if rest.size else True
+        return True
+
+    def _clear(self, q: np.ndarray, group: np.ndarray, margins: np.ndarray) -> bool:
+        """Whether ``q`` has no contact under the inflated margins but between pairs that keep their
+        distance along any arm path (both static, or both moved by the last arm joint: the hand,
+        its fingers and what it holds), and those do not touch under the true margins."""
+        if self._run(q):
+            return True
+        d = self.world.data
+        n_con = d.ncon
+        pair = d.contact.geom[:n_con]
+        ga, gb = group[pair[:, 0]], group[pair[:, 1]]
+        exact = np.maximum(margins[pair[:, 0]], margins[pair[:, 1]])  # MuJoCo's contact margin
+        rigid = (ga == gb) & (ga != 1) & (d.contact.dist[:n_con] >= exact)
+        return bool(rigid.all())
 
     def _rigid_groups(self) -> np.ndarray:
         """(ngeom,) 0: static (moved by no arm joint, or a solid of revolution about the axis of

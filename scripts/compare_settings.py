@@ -1,0 +1,143 @@
+"""A change of a planning or metric setting as an experiment: both settings on the same trials.
+
+Runs the main job's studies twice on the same trial keys — once with the ``--a`` overrides (the
+current default, usually none) and once with the ``--b`` overrides (the candidate) — and prints,
+side by side, per task, object and selection: success with its Wilson 95 % interval, the mean
+hand displacement and plan time over successful trials, the mean collision checks of a plan;
+then every claim of the paper (``graspbench.report.claims``) under both settings. It ends with
+the rule of the performance issue: the candidate may become the default only if every claim
+keeps its verdict and every success rate of B lies within A's Wilson interval.
+
+Both runs keep their records under ``--out`` (``a/`` and ``b/``, resumable); the comparison
+is written to ``--out/comparison.md`` as well.
+
+Run, e.g.::
+
+    .venv/bin/python scripts/compare_settings.py --trials 50 --b planner.max_checks=20000 \\
+        --out results/ablation_max_checks
+
+Planning only (``execute=none``) unless the overrides choose ``execute=...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from graspbench.report.claims import claims, verdict
+from graspbench.report.stats import wilson_interval
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(name: str, trials: int, workers: int, overrides: list[str], out: Path) -> tuple[pd.DataFrame, float]:
+    """Run the main job's studies with ``overrides`` into ``out/name``; its records and wall time."""
+    chosen = any(o.lstrip("+~").startswith("execute") for o in overrides)
+    cmd = [
+        str(Path(sys.executable).parent / "graspbench"),
+        f"name=compare_{name}",
+        f"trials={trials}",
+        f"output.run_dir={out / name}",
+        f"output.report_dir={out / name / 'report'}",
+        "output.progress=false",
+        f"executor.workers={workers}",
+        *([] if chosen else ["execute=none"]),
+        *overrides,
+    ]
+    print("running:", " ".join(cmd[1:]), flush=True)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, cwd=ROOT)
+    return pd.read_parquet(out / name / "records.parquet"), time.perf_counter() - t0
+
+
+def side_by_side(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, int]:
+    """Per condition and selection, both settings' figures; and how many B rates leave A's interval."""
+    keys = ["task", "object", "receiver", "selection"]
+    rows, outside = [], 0
+    for (task, obj, rec, sel), ga in a.fillna({"receiver": ""}).groupby(keys, sort=True):
+        gb = b.fillna({"receiver": ""})
+        gb = gb[(gb.task == task) & (gb.object == obj) & (gb.receiver == rec) & (gb.selection == sel)]
+        row = {"task": task, "object": obj, "receiver": rec, "selection": sel}
+        for tag, g in (("A", ga), ("B", gb)):
+            ok = g["plan_success"].fillna(False).astype(bool)
+            n, k = len(g), int(ok.sum())
+            lo, hi = wilson_interval(k, n)
+            row[f"{tag} success"] = f"{k / n:.0%} [{float(lo):.0%}-{float(hi):.0%}]" if n else "-"
+            row[f"{tag} disp m"] = float(g.loc[ok, "hand_disp_m"].mean()) if k else np.nan
+            row[f"{tag} plan s"] = float(g.loc[ok, "plan_time_s"].mean()) if k else np.nan
+            row[f"{tag} checks"] = float(g["n_checks"].mean())
+            row[f"_{tag}"] = (k, n, float(lo), float(hi))
+        (kb, nb, _, _), (_, _, lo_a, hi_a) = row["_B"], row["_A"]
+        inside = nb == 0 or lo_a - 1e-12 <= kb / nb <= hi_a + 1e-12
+        outside += not inside
+        row["B in A's interval"] = "yes" if inside else "NO"
+        rows.append(row)
+    table = pd.DataFrame(rows).drop(columns=["_A", "_B"])
+    return table, outside
+
+
+def markdown(table: pd.DataFrame) -> str:
+    """A plain markdown table (floats with 3 decimals)."""
+
+    def cell(v: object) -> str:
+        return f"{v:.3f}" if isinstance(v, float) else str(v)
+
+    head = "| " + " | ".join(table.columns) + " |"
+    rule = "|" + "|".join(":--" for _ in table.columns) + "|"
+    body = ["| " + " | ".join(cell(v) for v in row) + " |" for row in table.itertuples(index=False)]
+    return "\n".join([head, rule, *body])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=50, help="trials per condition (the same keys for A and B)")
+    ap.add_argument("--workers", type=int, default=0, help="worker processes (0: all cores)")
+    ap.add_argument("--a", nargs="*", default=[], help="overrides of setting A (default: the defaults)")
+    ap.add_argument("--b", nargs="+", required=True, help="overrides of setting B (the candidate)")
+    ap.add_argument("--out", type=Path, required=True, help="folder for both runs and comparison.md")
+    args = ap.parse_args()
+    if args.trials <= 0:
+        sys.exit("compare_settings: --trials must be positive")
+    args.out.mkdir(parents=True, exist_ok=True)
+    a, wall_a = run("a", args.trials, args.workers, args.a, args.out.resolve())
+    b, wall_b = run("b", args.trials, args.workers, args.b, args.out.resolve())
+    table, outside = side_by_side(a, b)
+    ca, cb = claims(a), claims(b)
+    ratio = b["n_checks"].mean() / a["n_checks"].mean()
+    lines = [
+        f"# Setting comparison: A = {' '.join(args.a) or '(defaults)'}; B = {' '.join(args.b)}",
+        "",
+        f"{args.trials} trials per condition, the same keys for both; planned success. "
+        f"Wall time A {wall_a:.0f} s, B {wall_b:.0f} s; mean checks per plan A "
+        f"{a['n_checks'].mean():.0f}, B {b['n_checks'].mean():.0f} (B/A {ratio:.2f}).",
+        "",
+        markdown(table),
+        "",
+        "| claim | A | B | same |",
+        "|:--|:--|:--|:--|",
+    ]
+    changed = 0
+    for x, y in zip(ca, cb, strict=True):
+        same = verdict(x) == verdict(y)
+        changed += not same
+        lines.append(f"| {x.key}: {x.text} | {verdict(x)} | {verdict(y)} | {'yes' if same else 'NO'} |")
+    ok = changed == 0 and outside == 0
+    lines += [
+        "",
+        f"Claims with a changed verdict: {changed}; success rates of B outside A's Wilson interval: "
+        f"{outside} of {len(table)}. B {'may' if ok else 'may not'} become the default.",
+    ]
+    text = "\n".join(lines) + "\n"
+    (args.out / "comparison.md").write_text(text, encoding="utf-8")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
