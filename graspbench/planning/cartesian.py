@@ -18,10 +18,10 @@ import numpy.typing as npt
 
 from graspbench import spatial
 from graspbench.errors import ConfigError
-from graspbench.robot.arm import Arm
+from graspbench.robot.arm import Arm, IkBatch
 from graspbench.robot.ik_srs import arm_angle, wrap_angle
 
-__all__ = ["LOCAL_PSI", "follow_poses", "line_poses", "polyline_distance"]
+__all__ = ["LOCAL_PSI", "follow_poses", "line_poses", "local_ik", "polyline_distance"]
 
 LOCAL_PSI = np.deg2rad(np.arange(-40.0, 40.5, 2.0))
 """Arm-angle offsets [rad] around the arm's current arm angle tried at each pose of a segment."""
@@ -61,6 +61,20 @@ def line_poses(T_from: npt.ArrayLike, T_to: npt.ArrayLike, step_m: float, step_d
     return out
 
 
+def local_ik(
+    arm: Arm, q_start: npt.ArrayLike, poses: npt.ArrayLike, psi_offsets: npt.ArrayLike = LOCAL_PSI
+) -> IkBatch:
+    """The IK that :func:`follow_poses` searches: ``poses[1:]`` over ``ψ(q_start) + psi_offsets``.
+
+    Computed once, it serves every :func:`follow_poses` of the same start and poses (e.g. each
+    ``psi_drift`` tried in turn).
+    """
+    q0 = np.asarray(q_start, dtype=float)
+    T = spatial.validate_T(poses, "poses").reshape(-1, 4, 4)
+    psi0, _ = arm_angle(arm.geometry, q0)
+    return arm.ik_batch(T[1:], wrap_angle(float(psi0) + np.asarray(psi_offsets, dtype=float)))
+
+
 def follow_poses(
     arm: Arm,
     q_start: npt.ArrayLike,
@@ -68,6 +82,7 @@ def follow_poses(
     max_joint_step: float,
     psi_offsets: npt.ArrayLike = LOCAL_PSI,
     psi_drift: float | None = None,
+    ik: IkBatch | None = None,
 ) -> np.ndarray | None:
     """A joint path through grasp-site poses, continuing on the IK branch of ``q_start``.
 
@@ -86,6 +101,7 @@ def follow_poses(
             is a change of IK branch.
         psi_offsets: Arm-angle offsets [rad] around the arm angle of ``q_start``, ascending.
         psi_drift: Change of the arm angle along the path [rad], within the offsets; ``None``: free.
+        ik: :func:`local_ik` of the same start, poses and offsets, if already computed.
 
     Returns:
         (n, 7) configurations [rad], the first ``q_start``; ``None`` if a pose has no solution
@@ -99,8 +115,7 @@ def follow_poses(
     if n == 1:
         return out
     offsets = np.asarray(psi_offsets, dtype=float)
-    psi0, _ = arm_angle(arm.geometry, q0)
-    res = arm.ik_batch(T[1:], wrap_angle(float(psi0) + offsets))
+    res = local_ik(arm, q0, T, offsets) if ik is None else ik
     ok = res.ok.copy()  # (n - 1, K * 8), solution 8 k + c for offset k
     if psi_drift is not None:
         target = psi_drift * np.arange(1, n) / (n - 1)

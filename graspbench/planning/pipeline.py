@@ -40,10 +40,10 @@ import numpy.typing as npt
 
 from graspbench import spatial
 from graspbench.errors import ConfigError
-from graspbench.planning.cartesian import follow_poses, line_poses, polyline_distance
+from graspbench.planning.cartesian import follow_poses, line_poses, local_ik, polyline_distance
 from graspbench.planning.config import PlannerConfig
 from graspbench.planning.ompl import densify, path_length, plan
-from graspbench.robot.arm import Arm
+from graspbench.robot.arm import Arm, IkBatch
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.robot.motion_bound import MotionBound
 from graspbench.tasks.pour import PourGeometry, tilt_path
@@ -392,9 +392,10 @@ class TaskPlanner:
             collision.
         """
         why = ""
+        ik = local_ik(self.arm, q_from, poses)  # the same for every drift
         for drift in (None, *PSI_DRIFTS):
             with self.checker.labelled("straight"):
-                path, cause = self._straight_once(q_from, poses, drift)
+                path, cause = self._straight_once(q_from, poses, drift, ik)
             if path is not None:
                 return path
             why = why or cause
@@ -402,10 +403,10 @@ class TaskPlanner:
         return None
 
     def _straight_once(
-        self, q_from: np.ndarray, poses: np.ndarray, drift: float | None
+        self, q_from: np.ndarray, poses: np.ndarray, drift: float | None, ik: IkBatch | None = None
     ) -> tuple[np.ndarray | None, str]:
         cfg = self.cfg
-        waypoints = follow_poses(self.arm, q_from, poses, np.inf, psi_drift=drift)
+        waypoints = follow_poses(self.arm, q_from, poses, np.inf, psi_drift=drift, ik=ik)
         if waypoints is None:
             return None, "no_ik"
         jump = float(np.max(np.abs(np.diff(waypoints, axis=0)))) if waypoints.shape[0] > 1 else 0.0
