@@ -93,6 +93,7 @@ class CollisionChecker:
         self._cache: dict[bytes, bool] | None = {} if cache else None
         self._cache_state = -1
         self._groups: np.ndarray | None = None
+        self._pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @contextmanager
     def labelled(self, label: str) -> Iterator[None]:
@@ -262,6 +263,11 @@ class CollisionChecker:
         m = self.world.model
         group = self._rigid_groups()  # per geom
         margins = m.geom_margin.copy()
+        if self._pairs is None or not np.array_equal(self._pairs[0], margins):
+            rigid = (group[:, None] == group[None, :]) & (group[:, None] != 1)
+            exact = np.maximum(margins[:, None], margins[None, :])  # MuJoCo's contact margin of a pair
+            self._pairs = (margins, rigid, exact)
+        _, rigid, exact = self._pairs
         # Windows of samples [lo, hi], each certified at its middle sample or split in two.
         windows = [(lo, min(lo + 2 * k_max, n - 1)) for lo in range(0, n, 2 * k_max + 1)]
         try:
@@ -271,7 +277,7 @@ class CollisionChecker:
                 k = max(c - lo, hi - c)
                 if k > 0:
                     m.geom_margin[:] = margins + 2.0 * k * step_m
-                    clear = self._clear(S[c], group, margins)
+                    clear = self._clear(S[c], rigid, exact)
                     m.geom_margin[:] = margins
                     if clear:
                         continue
@@ -285,19 +291,17 @@ class CollisionChecker:
             m.geom_margin[:] = margins
         return True
 
-    def _clear(self, q: np.ndarray, group: np.ndarray, margins: np.ndarray) -> bool:
+    def _clear(self, q: np.ndarray, rigid: np.ndarray, exact: np.ndarray) -> bool:
         """Whether ``q`` has no contact under the inflated margins but between pairs that keep their
-        distance along any arm path (both static, or both moved by the last arm joint: the hand,
-        its fingers and what it holds), and those do not touch under the true margins."""
+        distance along any arm path (``rigid[g1, g2]``: both static, or both moved by the last arm
+        joint: the hand, its fingers and what it holds), and those do not touch under the true
+        margins (``exact[g1, g2]``)."""
         if self._run(q):
             return True
         d = self.world.data
-        n_con = d.ncon
-        pair = d.contact.geom[:n_con]
-        ga, gb = group[pair[:, 0]], group[pair[:, 1]]
-        exact = np.maximum(margins[pair[:, 0]], margins[pair[:, 1]])  # MuJoCo's contact margin
-        rigid = (ga == gb) & (ga != 1) & (d.contact.dist[:n_con] >= exact)
-        return bool(rigid.all())
+        pair = d.contact.geom[: d.ncon]
+        i, j = pair[:, 0], pair[:, 1]
+        return bool(rigid[i, j].all() and (d.contact.dist[: d.ncon] >= exact[i, j]).all())
 
     def _rigid_groups(self) -> np.ndarray:
         """(ngeom,) 0: static (moved by no arm joint, or a solid of revolution about the axis of
