@@ -233,6 +233,27 @@ def clearance_deficit(
     return np.maximum(need.max(axis=-1), 0.0)
 
 
+_POSES_PER_CHUNK = 16  # poses whose outline points are evaluated together (temporaries in cache)
+
+
+def _posed_deficit(
+    outline: np.ndarray,
+    R: np.ndarray,
+    t: np.ndarray,
+    p_receiver: npt.ArrayLike,
+    geometry: PourGeometry,
+    clearance: float,
+) -> np.ndarray:
+    """:func:`clearance_deficit` of the outline posed at (P, 3, 3) rotations and (P, 3) origins,
+    a few poses at a time (the same values, without the (P, V, 3) array of all points at once)."""
+    out = np.empty(R.shape[0])
+    for i in range(0, R.shape[0], _POSES_PER_CHUNK):
+        j = i + _POSES_PER_CHUNK
+        W = outline @ R[i:j].transpose(0, 2, 1) + t[i:j, None]
+        out[i:j] = clearance_deficit(W, p_receiver, geometry, clearance)
+    return out
+
+
 def _check_tilts(tilts: np.ndarray) -> None:
     if (
         tilts.size == 0
@@ -330,8 +351,7 @@ def pour_poses(
     opening = c + d[:, None] * radial
     opening[:, 2] = c[2] + g.receiver_height + delta - e[rows, lip, 2]
     origin = opening - o_rel
-    W = g.outline @ R.transpose(0, 2, 1) + origin[:, None]
-    origin[:, 2] += clearance_deficit(W, c, g, clearance)
+    origin[:, 2] += _posed_deficit(g.outline, R, origin, c, g, clearance)
     return spatial.make_T(R, origin), th, ti
 
 
@@ -390,8 +410,7 @@ def tilt_path(
     R, t = poses(phi, np.zeros_like(phi))
     # Between two grid tilts a point moves at most its distance from the lip times the step.
     between = float(np.max(np.linalg.norm(geometry.outline - l_obj, axis=1))) * (phi[1] - phi[0])
-    W = geometry.outline @ R.transpose(0, 2, 1) + t[:, None]
-    need = clearance_deficit(W, p_receiver, geometry, clearance + between)
+    need = _posed_deficit(geometry.outline, R, t, p_receiver, geometry, clearance + between)
     need[-1] = 0.0  # the path ends at the pouring pose
     h = np.maximum.accumulate(need[::-1])[::-1]
     # A staircase: turn at the height of the grid tilt before, then go down (the clearance may
