@@ -231,17 +231,18 @@ class CollisionChecker:
         """Whether every sample of a path is collision-free, certifying most of them by clearance.
 
         The samples must be consecutive along a path on which no point of the robot (or of the
-        object it holds) moves more than ``step_m`` from one sample to the next. A sample found
-        free with every geom inflated by ``margin_m`` (MuJoCo's contact margin) has that clearance
-        to everything, except for pairs whose distance no arm motion changes (both static, or both
-        moved by the last arm joint: the hand, its fingers and what it holds), which the check at
-        the sample itself clears. Within ``k`` samples of it no point has moved more than
-        ``k step_m``, so with a margin of ``2 k step_m`` no pair (robot–world or robot–robot) can
-        touch there. The samples are tiled into windows of at most ``2 k + 1`` with
-        ``k = floor(margin_m / (2 step_m))``; a window whose middle sample is not so clear has
-        that sample checked exactly and is split in two, down to single samples. The answer is
-        that of ``free_mask(S).all()`` (it stops at the first colliding sample), at a fraction of
-        its checks where the path keeps its distance.
+        object it holds) moves more than ``step_m`` from one sample to the next: within ``k``
+        samples of a sample no point has moved more than ``k step_m``. A sample found free with
+        the margin of every geom whose place changes with the arm raised by ``k step_m`` (MuJoCo
+        adds the margins of a pair: ``k step_m`` between robot and world, ``2 k step_m`` between
+        two robot geoms) has those clearances, so no pair can touch within ``k`` samples of it;
+        pairs whose distance no arm motion changes (both static, or both moved by the last arm
+        joint: the hand, its fingers and what it holds) are cleared by the check at the sample
+        itself. The samples are tiled into windows of at most ``2 k + 1``, ``k = floor(margin_m /
+        (2 step_m))``; a window whose middle sample is not so clear has that sample checked
+        exactly and is split in two, down to single samples. The answer is that of
+        ``free_mask(S).all()`` (it stops at the first colliding sample), at a fraction of its
+        checks where the path keeps its distance.
 
         Args:
             S: (n, 7) consecutive samples of a path [rad].
@@ -265,9 +266,10 @@ class CollisionChecker:
         margins = m.geom_margin.copy()
         if self._pairs is None or not np.array_equal(self._pairs[0], margins):
             rigid = (group[:, None] == group[None, :]) & (group[:, None] != 1)
-            exact = np.maximum(margins[:, None], margins[None, :])  # MuJoCo's contact margin of a pair
+            exact = margins[:, None] + margins[None, :]  # MuJoCo adds the margins of a pair
             self._pairs = (margins, rigid, exact)
         _, rigid, exact = self._pairs
+        moving = group != 0  # the geoms whose place changes with the arm
         # Windows of samples [lo, hi], each certified at its middle sample or split in two.
         windows = [(lo, min(lo + 2 * k_max, n - 1)) for lo in range(0, n, 2 * k_max + 1)]
         try:
@@ -276,7 +278,7 @@ class CollisionChecker:
                 c = (lo + hi) // 2
                 k = max(c - lo, hi - c)
                 if k > 0:
-                    m.geom_margin[:] = margins + 2.0 * k * step_m
+                    m.geom_margin[:] = margins + (k * step_m) * moving
                     clear = self._clear(S[c], rigid, exact)
                     m.geom_margin[:] = margins
                     if clear:
