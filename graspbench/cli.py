@@ -662,37 +662,77 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def report_main(argv: list[str] | None = None) -> None:
-    """``graspbench-report RUN_DIR [--out DIR]``: tables and report from existing records.
+    """``graspbench-report RUN_DIR [--out DIR] [--ompl-log DIR]``: tables and report from existing records.
 
     RUN_DIR holds ``records.jsonl`` (a run folder) or ``records.parquet`` (e.g. the committed
     ``results/paper``); it is only read. The report goes to ``--out``, by default ``RUN_DIR/report``.
-    Bad input (no folder, no or empty records, an unwritable output folder) stops with one line on
-    stderr and exit status 2, before any output folder is created.
+    ``--ompl-log DIR`` writes the records' OMPL runs as OMPL benchmark logs into DIR instead (one line
+    per file; :func:`graspbench.report.write_ompl_logs`), and the report too when ``--out`` is given.
+    Bad input (no folder, no or empty records, records without OMPL runs, an unwritable output folder)
+    stops with one line on stderr and exit status 2, before any output folder is created.
     """
-    from graspbench.experiment.store import read_records
-    from graspbench.report import load_paper_tables, prepare_records, write_report
+    import json
+
+    from graspbench.experiment.store import META_FILE, read_records
+    from graspbench.report import (
+        load_paper_tables,
+        prepare_records,
+        recorded_machine,
+        write_ompl_logs,
+        write_report,
+    )
 
     prog = "graspbench-report"
     ap = _OneLineParser(prog=prog, description="Tables, plots and report.md from the records of a study.")
     ap.add_argument("run_dir", type=Path, help="folder holding records.jsonl or records.parquet (only read)")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default: RUN_DIR/report)")
+    ap.add_argument(
+        "--ompl-log",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="write the records' OMPL runs as OMPL benchmark logs into DIR (for ompl_benchmark_statistics "
+        "and Planner Arena) instead of the report; with --out, the report as well",
+    )
     args = ap.parse_args(argv)
     out: Path = args.out if args.out is not None else args.run_dir / "report"
+    report = args.ompl_log is None or args.out is not None
+    writing = f"the report in {out}"
     try:
         records = prepare_records(read_records(args.run_dir))
-        paper = load_paper_tables()
-        try:
-            _check_writable(out, "report folder")
-        except GraspbenchError as exc:
-            hint = "" if args.out is not None else "; pass --out DIR to write the report elsewhere"
-            raise GraspbenchError(f"{exc}{hint}") from None
-        command = " ".join([prog, *(argv if argv is not None else sys.argv[1:])])
-        written = write_report(records, out, paper=paper, meta={"command": command})
+        if args.ompl_log is not None:
+            _check_writable(args.ompl_log, "OMPL log folder")
+        if report:
+            paper = load_paper_tables()
+            try:
+                _check_writable(out, "report folder")
+            except GraspbenchError as exc:
+                hint = "" if args.out is not None else "; pass --out DIR to write the report elsewhere"
+                raise GraspbenchError(f"{exc}{hint}") from None
+        if args.ompl_log is not None:
+            try:  # the study's settings, when RUN_DIR is a run folder
+                settings = json.loads((args.run_dir / META_FILE).read_text(encoding="utf-8"))["settings"]
+            except (OSError, ValueError, KeyError, TypeError):
+                settings = None
+            writing = f"the OMPL logs in {args.ompl_log}"
+            logs = write_ompl_logs(
+                records,
+                args.ompl_log,
+                settings=settings if isinstance(settings, dict) else None,
+                machine=recorded_machine(args.run_dir),
+            )
+            for path in logs:
+                print(f"{prog}: {path}")
+        if report:
+            writing = f"the report in {out}"
+            command = " ".join([prog, *(argv if argv is not None else sys.argv[1:])])
+            written = write_report(records, out, paper=paper, meta={"command": command})
     except GraspbenchError as exc:
         _fail(str(exc), prog=prog)
     except OSError as exc:  # a write failing half-way (disk full, ...)
-        _fail(f"cannot write the report in {out}: {exc.strerror or exc}", prog=prog)
-    print(f"{prog}: {len(records)} records -> {out} ({len(written)} files)")
+        _fail(f"cannot write {writing}: {exc.strerror or exc}", prog=prog)
+    if report:
+        print(f"{prog}: {len(records)} records -> {out} ({len(written)} files)")
 
 
 def _check_file_target(path: Path, suffix: str) -> None:

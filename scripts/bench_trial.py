@@ -14,9 +14,10 @@ worker does once) and prints:
    phase: m_a at the start, goal guesses, OMPL's line/solve/simplify/re-validation, straight
    segments, goal configurations, the rest of planning) and the CPU time in check-equivalents
    (CPU time / raw check cost), which cancels the machine and its load. Each trial is run
-   *before* (no check cache, every validation sample checked: ``planner.certify_margin_m=0``)
-   and *after* (the defaults: the per-trial cache of single checks, validation samples certified
-   by clearance), one after the other in one run: the columns side by side, and whether the
+   *before* (no check cache, no prefilter, every validation sample checked:
+   ``planner.certify_margin_m=0``) and *after* (the defaults: the per-trial cache of single
+   checks, the ranking's batches prefiltered, validation samples certified by clearance), one
+   after the other in one run: the columns side by side, and whether the
    records (all non-time columns) are identical.
 
 Run: ``.venv/bin/python scripts/bench_trial.py [--trials 10] [--cores 1]`` (about two minutes).
@@ -112,6 +113,7 @@ def main() -> None:
     )
     for k in keys(len(PICK_PLACE_OBJECTS), WARMUP_TRIAL):
         bench(before, k).checker._cache = None
+        bench(before, k).checker.prefilter = None
         run_trial(before, k)
     for k in keys(args.trials):
         both = []

@@ -53,6 +53,7 @@ from graspbench.vocabulary import (
 )
 from graspbench.world.catalog import object_dirs as catalog_dirs
 from graspbench.world.collision import CollisionChecker
+from graspbench.world.prefilter import CollisionPrefilter
 from graspbench.world.scene import World, WorldSpec
 
 __all__ = [
@@ -199,7 +200,7 @@ def bench(settings: StudySettings, key: TrialKey) -> Bench:
                 robot=settings.robot,
             )
         )
-        checker = CollisionChecker(world, cache=True)
+        checker = CollisionChecker(world, cache=True, prefilter=CollisionPrefilter(world).provably_free)
         gcfg = settings.grasps
         if key.task == "pour":  # a hand over the opening cannot pour
             gcfg = dataclasses.replace(gcfg, top_grasps=False)
@@ -293,7 +294,7 @@ def rank_instance(
     T_s = instance.T_world_start
     w.set_object_pose(T_s)
     t0 = time.perf_counter()
-    with b.checker.labelled("m_a start"):
+    with b.checker.labelled("m_a start"), b.checker.prefiltering():
         start = arm_metric(b.arm, b.checker, T_s, b.T_object_hand, b.preshapes, psi)
     t_start = time.perf_counter() - t0
     G = start.m_a > 0
@@ -304,7 +305,7 @@ def rank_instance(
     goal_index = np.full(n, -1, dtype=int)
     m_a_goal = np.zeros(n, dtype=int)
     gi = np.nonzero(G)[0]
-    with b.checker.labelled("goal guesses"):
+    with b.checker.labelled("goal guesses"), b.checker.prefiltering():
         idx, mg = first_feasible_pose(
             b.arm, b.checker, options, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist
         )

@@ -12,11 +12,14 @@ Modules, each importing only those listed before it:
 - :mod:`~graspbench.report.claims`: the paper's conclusions checked one by one.
 - :mod:`~graspbench.report.plots`: success and displacement / time figures.
 - :mod:`~graspbench.report.write`: :func:`write_report`, writing all of the above into a folder.
+- :mod:`~graspbench.report.ompl_log`: :func:`write_ompl_logs`, the records' OMPL runs as OMPL
+  benchmark logs (for OMPL's ``ompl_benchmark_statistics`` and Planner Arena).
 """
 
 from graspbench.report.claims import Claim, claims, claims_markdown
 from graspbench.report.formats import latex_escape, to_latex, to_long, to_markdown
 from graspbench.report.names import display_name
+from graspbench.report.ompl_log import OmplLog, ompl_logs, recorded_machine, write_ompl_logs
 from graspbench.report.paired import paired_tests, paired_tests_report
 from graspbench.report.paper import (
     PaperTable,
@@ -38,6 +41,7 @@ __all__ = [
     "REPORT_FILES",
     "Claim",
     "McNemarResult",
+    "OmplLog",
     "PaperTable",
     "Records",
     "claims",
@@ -46,12 +50,14 @@ __all__ = [
     "latex_escape",
     "load_paper_tables",
     "mcnemar_exact",
+    "ompl_logs",
     "paired_tests",
     "paired_tests_report",
     "paper_tables",
     "plot_disp_time",
     "plot_success_by_object",
     "prepare_records",
+    "recorded_machine",
     "summary",
     "table_I",
     "table_II",
@@ -63,5 +69,6 @@ __all__ = [
     "to_long",
     "to_markdown",
     "wilson_interval",
+    "write_ompl_logs",
     "write_report",
 ]

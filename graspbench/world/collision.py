@@ -21,7 +21,7 @@ configurations asked, ``n_mujoco`` the MuJoCo checks run, per :attr:`label`.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import mujoco
@@ -39,6 +39,10 @@ SMALL_BATCH = 8
 BATCH_THREADS = 0
 """Threads of a new checker's batch when it is given none (0: all cores). A study's worker
 processes set 1 when they fill the cores: another thread per batch then only adds overhead."""
+
+Prefilter = Callable[[np.ndarray, np.ndarray], np.ndarray]
+"""A conservative collision test: ``(Q (N, 7), q_hand (n_hand,) or (N, n_hand)) -> (N,)`` True only
+where the configuration is certainly collision-free."""
 
 CACHE_LIMIT = 500_000
 """Cached answers kept at most; the cache is emptied when it would grow beyond."""
@@ -68,6 +72,11 @@ class CollisionChecker:
         chunk: Number of configurations evaluated per batched call.
         nthread: Threads of the batch (0: all cores; ``None``: :data:`BATCH_THREADS`).
         cache: Keep the answers per configuration and world state (see the module docstring).
+        prefilter: A conservative test ``(Q, q_hand) -> (N,) bool`` that is True only where a
+            configuration is certainly free (e.g.
+            :meth:`~graspbench.world.prefilter.CollisionPrefilter.provably_free`); inside
+            :meth:`prefiltering`, batches with nothing held ask MuJoCo only about the rest. The
+            answers are MuJoCo's either way.
 
     Attributes:
         n_checks: Configurations asked (single or batched), cached or not.
@@ -77,7 +86,12 @@ class CollisionChecker:
     """
 
     def __init__(
-        self, world: World, chunk: int = 2048, nthread: int | None = None, cache: bool = False
+        self,
+        world: World,
+        chunk: int = 2048,
+        nthread: int | None = None,
+        cache: bool = False,
+        prefilter: Prefilter | None = None,
     ) -> None:
         if chunk <= 0:
             raise ConfigError(f"collision chunk must be positive, got {chunk}")
@@ -90,6 +104,8 @@ class CollisionChecker:
         self.n_mujoco = 0
         self.label = "other"
         self.by_label: Counter[str] = Counter()
+        self.prefilter = prefilter
+        self._prefiltering = False
         self._cache: dict[bytes, bool] | None = {} if cache else None
         self._cache_state = -1
         self._groups: np.ndarray | None = None
@@ -103,6 +119,16 @@ class CollisionChecker:
             yield
         finally:
             self.label = outer
+
+    @contextmanager
+    def prefiltering(self) -> Iterator[None]:
+        """Use the prefilter on the batches made inside the block (e.g. the ranking's IK candidates,
+        which it mostly proves free; on the planner's batches it costs about what it saves)."""
+        outer, self._prefiltering = self._prefiltering, self.prefilter is not None
+        try:
+            yield
+        finally:
+            self._prefiltering = outer
 
     def _answers(self) -> dict[bytes, bool] | None:
         """The cache of the world's current state (``None`` without a cache)."""
@@ -337,6 +363,19 @@ class CollisionChecker:
         return self._groups
 
     def _batch_mask(self, Q: np.ndarray, hand: np.ndarray, per_config_hand: bool) -> np.ndarray:
+        """MuJoCo's answers for the rows of Q on the batch (hand per row or shared), the rows the
+        prefilter proves free (nothing held) taken as they are."""
+        if self._prefiltering and self.prefilter is not None and not self.world.held:
+            free = np.asarray(self.prefilter(Q, hand), dtype=bool)
+            rest = np.nonzero(~free)[0]
+            if rest.size:
+                free[rest] = self._mujoco_mask(
+                    Q[rest], hand[rest] if per_config_hand else hand, per_config_hand
+                )
+            return free
+        return self._mujoco_mask(Q, hand, per_config_hand)
+
+    def _mujoco_mask(self, Q: np.ndarray, hand: np.ndarray, per_config_hand: bool) -> np.ndarray:
         """MuJoCo's answers for the rows of Q on the batch (hand per row or shared)."""
         w = self.world
         n = Q.shape[0]
