@@ -76,8 +76,8 @@ class ExecConfig:
         impratio: Ratio of frictional to normal impedance (higher resists slow slip).
         noslip_iterations: Post-solve no-slip iterations while the object is carried (lift,
             transport, pour, home; 0: off). MuJoCo's guidance turns them on when
-            measurements need them; they do: without, 18 of 27 planned white_cup pours slip
-            1–2 cm in the hand while tilting; with 3 (as with 10) 3 of 27 do, at 1.5 times the
+            measurements need them; they do: without, 15–18 of 28 planned white_cup pours slip
+            1–2 cm in the hand while tilting; with 3 (as with 10) 3 of 28 do, at 1.5 times the
             cost of a pour step. Off while the object is put down: pressed onto the table, an
             unslipping grasp stores the arm's push and flings the object when the hand opens
             (soft_scrub by 22 mm).
