@@ -1,7 +1,24 @@
 #!/usr/bin/env bash
-# Set up the environment and run the main job: regenerate the paper's tables (both studies).
+# Set up the environment and run the main job: regenerate the paper's tables (both studies), then
+# report the study's wall time, core-seconds and check-equivalents per trial (cost.txt in the run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
-exec .venv/bin/graspbench "$@"
+SECONDS=0
+.venv/bin/graspbench "$@"
+wall=$SECONDS
+# The run folder and worker count of the arguments (the defaults: runs/<name>, all cores).
+name=paper; run_dir=""; workers=0
+for arg in "$@"; do
+  case "$arg" in
+    name=*) name="${arg#name=}" ;;
+    output.run_dir=*) run_dir="${arg#output.run_dir=}" ;;
+    executor.workers=*) workers="${arg#executor.workers=}" ;;
+    +experiment=*) name="${arg#+experiment=}" ;;
+  esac
+done
+run_dir="${run_dir:-runs/$name}"
+if [ -f "$run_dir/records.jsonl" ]; then
+  .venv/bin/python scripts/study_cost.py "$run_dir" --wall "$wall" --workers "$workers"
+fi
