@@ -92,7 +92,13 @@ RECORD_SCHEMA: tuple[Column, ...] = (
     Column("m_a_goal", "Int64", "count", "m_a of the selected grasp at its goal guess"),
     Column("n_grasps", "Int64", "count", "candidate grasps of the object"),
     Column("n_feasible", "Int64", "count", "candidates with m_a > 0 at the start (the set G)"),
-    Column("n_checks", "Int64", "count", "collision checks spent planning the selected grasp"),
+    Column(
+        "n_checks",
+        "Int64",
+        "count",
+        "configurations checked for validity planning the selected grasp (by MuJoCo, the per-trial "
+        "cache or the clearance certificate: the same count whichever answers)",
+    ),
     Column("segment_times_s", "str", "s", "JSON object: segment name -> planning time"),
     Column(
         "ompl_runs",
