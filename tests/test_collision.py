@@ -379,3 +379,31 @@ def test_certified_path_validation_answers_as_every_sample_does(arm: Arm, held: 
         verdicts.append(exact)
     assert 5 <= sum(verdicts) <= 55  # both kinds of path are tested
     assert saved > 0
+
+
+def test_a_prefiltered_checker_answers_as_mujoco_with_fewer_checks(arm: Arm) -> None:
+    """Inside prefiltering(), batches ask MuJoCo only what the prefilter cannot prove free."""
+    from graspbench.world.prefilter import CollisionPrefilter
+
+    world = World(WorldSpec("master_chef_can"))
+    world.set_object_pose(T_START)
+    grasps = generate_grasps(world.object_model, hand_check=world)
+    T_oh = np.stack([g.T_object_hand for g in grasps])
+    H = np.stack([g.preshape for g in grasps])
+    ik = arm.ik_batch(T_START @ T_oh, psi_grid(np.deg2rad(10.0)))
+    gi, ci = np.nonzero(ik.ok)
+    Q, QH = ik.q[gi, ci], H[gi]
+    raw = CollisionChecker(world)
+    checker = CollisionChecker(world, prefilter=CollisionPrefilter(world).provably_free)
+    expected = raw.free_mask(Q, QH)
+    assert np.array_equal(checker.free_mask(Q, QH), expected)  # outside the block: MuJoCo alone
+    assert checker.n_mujoco == len(Q)
+    with checker.prefiltering():
+        assert np.array_equal(checker.free_mask(Q, QH), expected)
+    assert checker.n_mujoco < len(Q) + 0.5 * len(Q)  # most rows proven free
+    assert checker.n_checks == 2 * len(Q)
+    world.attach(grasps[0].T_object_hand)  # held: MuJoCo alone
+    with checker.prefiltering():
+        m0 = checker.n_mujoco
+        checker.free_mask(Q[:50], QH[:50])
+    assert checker.n_mujoco == m0 + 50
