@@ -43,3 +43,8 @@ def configs_dir() -> Path:
 def lwa4_dir() -> Path:
     """The LWA4 menagerie-style model folder."""
     return assets_dir() / "lwa4_mjcf"
+
+
+def iiwa14_dir() -> Path:
+    """The KUKA LBR iiwa 14 R820 menagerie-style model folder."""
+    return assets_dir() / "iiwa14_mjcf"

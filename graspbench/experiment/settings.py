@@ -16,7 +16,7 @@ from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.grasps import GraspConfig
 from graspbench.metric import MetricConfig
 from graspbench.planning.config import PlannerConfig
-from graspbench.sim.config import ExecConfig
+from graspbench.sim.config import ARMS_WITH_EXECUTION, ExecConfig
 from graspbench.tasks.pick_place import PickPlaceConfig
 from graspbench.tasks.pour import PourConfig
 from graspbench.vocabulary import SELECTIONS
@@ -70,6 +70,11 @@ class StudySettings:
             raise ConfigError("at least one selection rule is needed")
         if self.execute is not None and not isinstance(self.execute, ExecConfig):
             raise ConfigError(f"execute must be execution settings or None, got {self.execute!r}")
+        if self.execute is not None and self.robot not in ARMS_WITH_EXECUTION:
+            raise ConfigError(
+                f"robot {self.robot!r} is not set up for physics execution yet (its joint limits and "
+                f"servos): use execute=none; arms with execution: {', '.join(ARMS_WITH_EXECUTION)}"
+            )
         p = np.asarray(self.ready_pos, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ConfigError(f"robot.ready_pos must be 3 finite numbers [m], got {list(self.ready_pos)}")

@@ -21,7 +21,7 @@ import numpy.typing as npt
 
 from graspbench import spatial
 from graspbench.errors import AssetError, InvalidPoseError, UnknownNameError
-from graspbench.paths import lwa4_dir
+from graspbench.paths import iiwa14_dir, lwa4_dir
 from graspbench.robot.ik_srs import SrsGeometry, psi_grid, srs_fk, srs_ik, within_limits
 
 N_ARM = 7
@@ -30,8 +30,8 @@ N_ARM = 7
 DEFAULT_PSI_STEP = np.deg2rad(5.0)
 """Default arm-angle resolution [rad] (72 values over a full turn)."""
 
-ARMS = ("lwa4",)
-"""Registered arm names."""
+ARMS = ("lwa4", "iiwa14")
+"""Registered arm names: the Schunk LWA4 and the KUKA LBR iiwa 14 R820, both with the same hand."""
 
 DEFAULT_MOUNT_POS: tuple[float, float, float] = (0.0, -0.10, 1.02)
 """Position [m] of the arm's ``base`` body in the world: the paper's right arm on the torso."""
@@ -55,7 +55,7 @@ def _first_line(exc: BaseException) -> str:
 def _mjcf_path(name: str) -> Path:
     if name not in ARMS:
         raise UnknownNameError("arm", name, ARMS)
-    return lwa4_dir() / "lwa4.xml"
+    return iiwa14_dir() / "iiwa14.xml" if name == "iiwa14" else lwa4_dir() / "lwa4.xml"
 
 
 def robot_spec(name: str = "lwa4", T_world_base: npt.ArrayLike | None = None) -> mujoco.MjSpec:

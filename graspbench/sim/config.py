@@ -29,6 +29,9 @@ from dataclasses import dataclass, fields
 
 from graspbench.errors import ConfigError
 
+ARMS_WITH_EXECUTION: tuple[str, ...] = ("lwa4",)
+"""Arms whose joint limits and servos physics execution is set up for (the others plan only)."""
+
 LWA4_VELOCITY_LIMITS: tuple[float, ...] = (0.436, 0.436, 0.419, 0.419, 0.436, 1.257, 1.257)
 """Joint speed limits of the LWA4D [rad/s] (public URDF, ipa320/schunk_modular_robotics)."""
 
