@@ -159,7 +159,10 @@ def test_every_group_option_composes(group, option):
         cfg = _compose(f"{group}={option}")
         assert cfg[group] is None
     else:
-        cfg = _compose(f"{group}={option}")
+        from graspbench.sim.config import ARMS_WITH_EXECUTION
+
+        planning_only = group == "robot" and option not in ARMS_WITH_EXECUTION  # refused with physics
+        cfg = _compose(f"{group}={option}", *(["execute=none"] if planning_only else []))
         with open(configs_dir() / group / f"{option}.yaml") as f:
             written = yaml.safe_load(f)
         composed = OmegaConf.to_container(cfg[group], resolve=True)
