@@ -47,6 +47,28 @@ def _normalise(df: pd.DataFrame, other: pd.DataFrame) -> pd.DataFrame:
     return out.sort_values([*KEY_COLUMNS, "selection"], key=lambda s: s.astype(str)).reset_index(drop=True)
 
 
+def run_records(trials: int, workers: int, overrides: list[str], run_dir: Path) -> pd.DataFrame:
+    """Run the main job's studies (trials 0..N-1) into ``run_dir`` and return their records.
+
+    Planning only (``execute=none``) unless the overrides choose ``execute=...``; the report goes to
+    ``run_dir/report``.
+    """
+    chosen = any(o.lstrip("+~").startswith("execute") for o in overrides)
+    cmd = [
+        str(Path(sys.executable).parent / "graspbench"),
+        f"trials={trials}",
+        f"output.run_dir={run_dir}",
+        f"output.report_dir={run_dir / 'report'}",
+        "output.progress=false",
+        f"executor.workers={workers}",
+        *([] if chosen else ["execute=none"]),
+        *overrides,
+    ]
+    print("running:", " ".join(cmd[1:]), flush=True)
+    subprocess.run(cmd, check=True, cwd=ROOT)
+    return pd.read_parquet(run_dir / "records.parquet")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -58,22 +80,8 @@ def main() -> int:
     args = ap.parse_args()
     ref = upgrade_columns(pd.read_parquet(args.study / "records.parquet"))
     ref = ref[ref["trial"] < args.trials]
-    chosen = any(o.lstrip("+~").startswith("execute") for o in args.overrides)
-    execute = [] if chosen else ["execute=none"]
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [
-            str(Path(sys.executable).parent / "graspbench"),
-            f"trials={args.trials}",
-            f"output.run_dir={tmp}/run",
-            f"output.report_dir={tmp}/report",
-            "output.progress=false",
-            f"executor.workers={args.workers}",
-            *execute,
-            *args.overrides,
-        ]
-        print("running:", " ".join(cmd[1:]), flush=True)
-        subprocess.run(cmd, check=True, cwd=ROOT)
-        new = pd.read_parquet(Path(tmp) / "run" / "records.parquet")
+        new = run_records(args.trials, args.workers, args.overrides, Path(tmp) / "run")
     a, b = _normalise(ref, new), _normalise(new, ref)
     if len(a) != len(b):
         print(f"row count differs: committed {len(a)}, rerun {len(b)}")

@@ -22,38 +22,23 @@ Planning only (``execute=none``) unless the overrides choose ``execute=...``.
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from check_records import run_records  # scripts/ is on the path when run as a script
 
 from graspbench.report.claims import claims, verdict
 from graspbench.report.stats import wilson_interval
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 def run(name: str, trials: int, workers: int, overrides: list[str], out: Path) -> tuple[pd.DataFrame, float]:
     """Run the main job's studies with ``overrides`` into ``out/name``; its records and wall time."""
-    chosen = any(o.lstrip("+~").startswith("execute") for o in overrides)
-    cmd = [
-        str(Path(sys.executable).parent / "graspbench"),
-        f"name=compare_{name}",
-        f"trials={trials}",
-        f"output.run_dir={out / name}",
-        f"output.report_dir={out / name / 'report'}",
-        "output.progress=false",
-        f"executor.workers={workers}",
-        *([] if chosen else ["execute=none"]),
-        *overrides,
-    ]
-    print("running:", " ".join(cmd[1:]), flush=True)
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, cwd=ROOT)
-    return pd.read_parquet(out / name / "records.parquet"), time.perf_counter() - t0
+    records = run_records(trials, workers, [f"name=compare_{name}", *overrides], out / name)
+    return records, time.perf_counter() - t0
 
 
 def side_by_side(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, int]:

@@ -13,6 +13,7 @@ import sys
 import mujoco
 import numpy as np
 import pytest
+from arm_data import mujoco_fk, random_q
 
 from graspbench import spatial
 from graspbench.errors import ConfigError, InvalidPoseError, UnknownNameError
@@ -26,26 +27,6 @@ from graspbench.world.collision import CollisionChecker
 from graspbench.world.scene import SceneConfig, World, WorldSpec
 
 STEP = np.deg2rad(5.0)
-
-
-def random_q(arm: Arm, rng: np.random.Generator, n: int) -> np.ndarray:
-    lim = arm.joint_limits
-    return rng.uniform(lim[:, 0], lim[:, 1], size=(n, 7))
-
-
-def mujoco_fk(arm: Arm, Q: np.ndarray) -> np.ndarray:
-    """grasp_site world poses (n, 4, 4) of joint vectors (n, 7) by mj_kinematics on a fresh MjData."""
-    m = arm.model
-    d = mujoco.MjData(m)
-    sid = arm.grasp_site_id
-    T = np.zeros((Q.shape[0], 4, 4))
-    T[:, 3, 3] = 1.0
-    for i, q in enumerate(Q):
-        d.qpos[:7] = q
-        mujoco.mj_kinematics(m, d)
-        T[i, :3, 3] = d.site_xpos[sid]
-        T[i, :3, :3] = d.site_xmat[sid].reshape(3, 3)
-    return T
 
 
 def self_motion_bound(D: np.ndarray, s: np.ndarray) -> np.ndarray:

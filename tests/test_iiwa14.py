@@ -10,6 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from arm_data import mujoco_fk, random_q
 
 from graspbench import spatial
 from graspbench.experiment.key import TrialKey
@@ -43,26 +44,6 @@ def dh_flange(q_kuka: np.ndarray) -> np.ndarray:
             [[ct, -st * ca, st * sa, 0.0], [st, ct * ca, -ct * sa, 0.0], [0, sa, ca, d], [0, 0, 0, 1]]
         )
     return T
-
-
-def mujoco_fk(arm: Arm, Q: np.ndarray, site: str = "grasp_site") -> np.ndarray:
-    """World poses (n, 4, 4) of a site at joint vectors (n, 7) by mj_kinematics on a fresh MjData."""
-    m = arm.model
-    d = mujoco.MjData(m)
-    sid = m.site(site).id
-    T = np.zeros((Q.shape[0], 4, 4))
-    T[:, 3, 3] = 1.0
-    for i, q in enumerate(Q):
-        d.qpos[:7] = q
-        mujoco.mj_kinematics(m, d)
-        T[i, :3, 3] = d.site_xpos[sid]
-        T[i, :3, :3] = d.site_xmat[sid].reshape(3, 3)
-    return T
-
-
-def random_q(arm: Arm, rng: np.random.Generator, n: int) -> np.ndarray:
-    lim = arm.joint_limits
-    return rng.uniform(lim[:, 0], lim[:, 1], size=(n, 7))
 
 
 def test_model_compiles_with_published_figures(iiwa: Arm) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from arm_data import random_q
 
 from graspbench import spatial
 from graspbench.errors import ConfigError, InvalidPoseError
@@ -15,11 +16,6 @@ from graspbench.robot.ik_srs import within_limits
 @pytest.fixture(scope="module")
 def solver(arm: Arm) -> NumericIK:
     return NumericIK(arm)
-
-
-def random_q(arm: Arm, rng: np.random.Generator, n: int) -> np.ndarray:
-    lim = arm.joint_limits
-    return rng.uniform(lim[:, 0], lim[:, 1], size=(n, 7))
 
 
 def test_solutions_round_trip_and_are_distinct(arm: Arm, solver: NumericIK) -> None:

@@ -267,12 +267,11 @@ class TaskPlanner:
 
     def is_valid(self, q: npt.ArrayLike) -> bool:
         """Whether one configuration (7,) [rad] is valid: collision-free (and upright)."""
-        if not self.checker.is_free(q):
+        if not self.checker.is_free(q, kinematics=self._cone is not None):
             return False
         if self._cone is None:
             return True
-        w = self.world
-        self.checker.forward(q)  # the answer may have come from the cache: the kinematics of q
+        w = self.world  # at the kinematics of q: the grasp site's orientation is there
         R = w.data.site_xmat[w.grasp_site_id].reshape(3, 3)
         return bool(R[2] @ self._cone.axis_hand >= self._cone.cos_max)
 

@@ -162,12 +162,16 @@ class CollisionChecker:
         mujoco.mj_kinematics(w.model, w.data)
 
     # ---------------------------------------------------------------- single
-    def is_free(self, q: npt.ArrayLike, q_hand: npt.ArrayLike | None = None) -> bool:
+    def is_free(
+        self, q: npt.ArrayLike, q_hand: npt.ArrayLike | None = None, kinematics: bool = False
+    ) -> bool:
         """True if arm configuration ``q`` (7,) [rad] is collision-free.
 
         Args:
             q: Arm joint values [rad].
             q_hand: Finger joint values; if given they become the world's hand configuration.
+            kinematics: Leave ``world.data`` at the kinematics of ``q`` (a check does; an answer
+                from the cache then costs one ``mj_kinematics``).
         """
         w = self.world
         if q_hand is not None and not np.array_equal(w.data.qpos[w.hand_qpos_adr], q_hand):
@@ -180,6 +184,8 @@ class CollisionChecker:
         hit = cache.get(key)
         if hit is None:
             hit = cache[key] = self._run(q)
+        elif kinematics:
+            self.forward(q)
         return hit
 
     def contacts(self, q: npt.ArrayLike) -> list[tuple[str, str, float]]:
@@ -234,6 +240,8 @@ class CollisionChecker:
         per_config_hand = hand.ndim == 2
         if per_config_hand and hand.shape[0] != n:
             raise ConfigError(f"q_hand has {hand.shape[0]} rows for {n} configurations")
+        if n <= SMALL_BATCH and not per_config_hand and np.array_equal(hand, current):
+            return np.array([self.is_free(q) for q in Q], dtype=bool)  # counted (and cached) there
         self.n_checks += n
         if per_config_hand or not np.array_equal(hand, current):
             # Another hand than the world's (left as it is): MuJoCo alone, no cache.
@@ -248,10 +256,7 @@ class CollisionChecker:
             finally:
                 w.data.qpos[w.hand_qpos_adr] = kept
             return out
-        if n > SMALL_BATCH:
-            return self._batch_mask(Q, hand, False)
-        self.n_checks -= n  # counted by is_free
-        return np.array([self.is_free(q) for q in Q], dtype=bool)
+        return self._batch_mask(Q, hand, False)
 
     def path_free(self, S: npt.ArrayLike, step_m: float, margin_m: float) -> bool:
         """Whether every sample of a path is collision-free, certifying most of them by clearance.
@@ -280,13 +285,10 @@ class CollisionChecker:
         """
         S = np.asarray(S, dtype=float)
         n = S.shape[0]
-        self.n_checks += n
-        if n == 0:
-            return True
         k_max = int(np.floor(0.5 * margin_m / step_m + 1e-9)) if margin_m > 0 and step_m > 0 else 0
         if k_max < 1:
-            self.n_checks -= n  # counted by free_mask
-            return bool(self.free_mask(S).all())
+            return bool(self.free_mask(S).all()) if n else True
+        self.n_checks += n
         m = self.world.model
         group = self._rigid_groups()  # per geom
         margins = m.geom_margin.copy()
