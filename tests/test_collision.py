@@ -407,3 +407,29 @@ def test_a_prefiltered_checker_answers_as_mujoco_with_fewer_checks(arm: Arm) -> 
         m0 = checker.n_mujoco
         checker.free_mask(Q[:50], QH[:50])
     assert checker.n_mujoco == m0 + 50
+
+
+def test_the_certificate_sees_a_held_cylinder_touching_the_table_next_to_a_clear_sample() -> None:
+    """A held pringles can sweeps down onto the table top: its first sample penetrates by 34 µm,
+    the sample 10 mm of motion further is 1.4 mm clear. The midphase keeps the margins the model
+    was compiled with, so a certificate that raised them at run time with the midphase on called
+    that sample clear of the table and the path free."""
+    from graspbench.robot.motion_bound import MotionBound
+
+    world = World(WorldSpec("pringles", fixture="open_box"))
+    world.set_fixture_pose(spatial.make_T(np.eye(3), [0.5, 0.2, SC.table_top_z]))
+    g = generate_grasps(world.object_model, hand_check=world)[42]
+    world.set_hand(g.preshape)
+    world.attach(g.T_object_hand)
+    P = np.array(
+        [
+            [2.73129171161, 0.874380524088, -2.734884642441, -0.657743287344, -0.381186536541, -1.65424953894,
+             -0.125296753417],
+            [3.027450307165, 0.68691785641, -3.1216, -0.696942059965, 0.096677472554, -2.07, -0.301820983026],
+        ]
+    )  # fmt: skip
+    S = MotionBound(world.model).densify_cartesian(P, 0.001)
+    checker = CollisionChecker(world)
+    assert not checker.is_free(S[0])
+    assert not checker.path_free(S, 0.001, 0.02)
+    assert world.model.opt.disableflags == 0 and not np.any(world.model.geom_margin)  # left as it was

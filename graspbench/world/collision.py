@@ -44,6 +44,11 @@ Prefilter = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """A conservative collision test: ``(Q (N, 7), q_hand (n_hand,) or (N, n_hand)) -> (N,)`` True only
 where the configuration is certainly collision-free."""
 
+_NO_MIDPHASE = int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
+"""The midphase's bounding boxes keep the margins the model was compiled with: a margin raised at
+run time is seen only with the midphase off (measured: a cylinder 1.4 mm over the table top with
+a 10 mm margin raised at run time gave no contact with the midphase on)."""
+
 CACHE_LIMIT = 500_000
 """Cached answers kept at most; the cache is emptied when it would grow beyond."""
 
@@ -297,7 +302,9 @@ class CollisionChecker:
             exact = margins[:, None] + margins[None, :]  # MuJoCo adds the margins of a pair
             self._pairs = (margins, rigid, exact)
         _, rigid, exact = self._pairs
-        moving = group != 0  # the geoms whose place changes with the arm
+        raise_per_sample = step_m * (group != 0)  # the geoms whose place changes with the arm
+        flags = m.opt.disableflags
+        inflated = np.empty_like(margins)
         # Windows of samples [lo, hi], each certified at its middle sample or split in two.
         windows = [(lo, min(lo + 2 * k_max, n - 1)) for lo in range(0, n, 2 * k_max + 1)]
         try:
@@ -306,11 +313,13 @@ class CollisionChecker:
                 c = (lo + hi) // 2
                 k = max(c - lo, hi - c)
                 if k > 0:
-                    m.geom_margin[:] = margins + (k * step_m) * moving
-                    clear = self._clear(S[c], rigid, exact)
-                    m.geom_margin[:] = margins
-                    if clear:
+                    np.multiply(raise_per_sample, k, out=inflated)
+                    m.geom_margin[:] = np.add(inflated, margins, out=inflated)
+                    m.opt.disableflags = flags | _NO_MIDPHASE
+                    if self._clear(S[c], rigid, exact):
                         continue
+                m.geom_margin[:] = margins  # the exact check of the window's middle sample
+                m.opt.disableflags = flags
                 if not self._run(S[c]):
                     return False
                 if c > lo:
@@ -319,6 +328,7 @@ class CollisionChecker:
                     windows.append((c + 1, hi))
         finally:
             m.geom_margin[:] = margins
+            m.opt.disableflags = flags
         return True
 
     def _clear(self, q: np.ndarray, rigid: np.ndarray, exact: np.ndarray) -> bool:
