@@ -20,6 +20,7 @@ from graspbench.sim.config import ExecConfig
 from graspbench.sim.execute import PHASES, Execution, execute
 from graspbench.sim.model import PhysicsModel, build_physics_model
 from graspbench.sim.scenario import Scenario, pick_and_lift, pour_over
+from graspbench.vocabulary import EXEC_COLUMNS
 from graspbench.world.collision import CollisionChecker
 from graspbench.world.scene import World, WorldSpec
 
@@ -73,6 +74,7 @@ def test_side_grasp_lifts_the_can_10cm_and_holds_it_2s() -> None:
     assert [p.name for p in ex.phases] == ["approach", "close", "lift", "place", "open", "retreat", "settle"]
     assert set(p.name for p in ex.phases) - {"settle"} <= set(PHASES)
     row = ex.record()
+    assert set(row) == set(EXEC_COLUMNS)  # every executed record column, nothing else
     assert row["exec_success"] is True and row["exec_failure_reason"] == "" and row["slip_m"] == ex.slip_m
 
 

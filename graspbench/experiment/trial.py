@@ -623,7 +623,7 @@ def _exec_values(result: TrialResult, s: SelectionResult | None, plan_reason: st
     ex = s.execution if s is not None else None
     if ex is None:
         return {"exec_success": False, "exec_failure_reason": plan_reason}
-    return {**ex.record(), "slip_deg": ex.slip_deg, "grasp_shift_m": ex.grasp_shift_m}
+    return ex.record()
 
 
 def _row(key: TrialKey, **values: Any) -> dict[str, Any]:

@@ -156,13 +156,14 @@ class Execution:
     def record(self) -> dict[str, Any]:
         """The record columns of this execution, flat and JSON-ready.
 
-        Issue 11's columns (``exec_success`` … ``exec_wall_s``) and the spill split, the failed
-        phase, the largest tracking error and contact force.
+        Every executed record column (:data:`~graspbench.vocabulary.EXEC_COLUMNS`).
         """
         return {
             "exec_success": self.success,
             "exec_failure_reason": self.failure_reason,
             "slip_m": self.slip_m,
+            "slip_deg": self.slip_deg,
+            "grasp_shift_m": self.grasp_shift_m,
             "place_error_m": self.place_error_m,
             "tilt_deg": self.tilt_deg,
             "poured_fraction": self.poured_fraction,
