@@ -245,10 +245,11 @@ class CollisionChecker:
         per_config_hand = hand.ndim == 2
         if per_config_hand and hand.shape[0] != n:
             raise ConfigError(f"q_hand has {hand.shape[0]} rows for {n} configurations")
-        if n <= SMALL_BATCH and not per_config_hand and np.array_equal(hand, current):
+        same_hand = not per_config_hand and np.array_equal(hand, current)
+        if same_hand and n <= SMALL_BATCH:
             return np.array([self.is_free(q) for q in Q], dtype=bool)  # counted (and cached) there
         self.n_checks += n
-        if per_config_hand or not np.array_equal(hand, current):
+        if not same_hand:
             # Another hand than the world's (left as it is): MuJoCo alone, no cache.
             if n > SMALL_BATCH:
                 return self._batch_mask(Q, hand, per_config_hand)
