@@ -65,6 +65,19 @@ class Column:
     meaning: str
 
 
+PLAN_STATUSES: tuple[str, ...] = (
+    "exact",
+    "timeout",
+    "approximate",
+    "invalid_start",
+    "invalid_goal",
+    "invalid_path",
+)
+"""How the planner ended a joint-space segment (an ``ompl_runs`` entry's ``status``): an exact path,
+its budget spent, only an approximate path, an invalid start or goal, or an exact path that the
+dense re-validation refused."""
+
+
 RECORD_SCHEMA: tuple[Column, ...] = (
     Column("task", "str", "", "task name (pick_place | pour)"),
     Column("variant", "str", "", "task variant (on_table | on_box | in_box | pour)"),
@@ -104,9 +117,9 @@ RECORD_SCHEMA: tuple[Column, ...] = (
         "ompl_runs",
         "str",
         "json",
-        "JSON list, one entry per joint-space segment planned: segment, planner, status (exact, "
-        "timeout, approximate, invalid_start, invalid_goal, invalid_path), solved, line (the straight "
-        "joint-space line sufficed), attempts, time_s, checks, length_rad",
+        "JSON list, one entry per joint-space segment planned: segment, planner, status ("
+        + ", ".join(PLAN_STATUSES)
+        + "), solved, line (the straight joint-space line sufficed), attempts, time_s, checks, length_rad",
     ),
     Column("error", "str", "", "'ExceptionType: message' when the trial raised; missing otherwise"),
     # The executed verdict (``execute=physics``); every column below is missing with ``execute=none``.

@@ -48,7 +48,7 @@ from graspbench.errors import ConfigError
 from graspbench.fileio import atomic_write_bytes
 from graspbench.report.names import group_sort_key
 from graspbench.report.records import Records, prepare_records
-from graspbench.vocabulary import SEGMENTS
+from graspbench.vocabulary import PLAN_STATUSES, SEGMENTS
 
 OMPL_STATUSES: tuple[str, ...] = (
     "Unknown status",
@@ -64,14 +64,7 @@ OMPL_STATUSES: tuple[str, ...] = (
 )
 """OMPL's ``ompl::base::PlannerStatus`` values in enum order (the log's ``status`` enum)."""
 
-GRASPBENCH_STATUSES: tuple[str, ...] = (
-    "exact",
-    "timeout",
-    "approximate",
-    "invalid_start",
-    "invalid_goal",
-    "invalid_path",
-)
+GRASPBENCH_STATUSES: tuple[str, ...] = PLAN_STATUSES
 """The statuses of an ``ompl_runs`` entry (the log's ``graspbench_status`` enum, in this order)."""
 
 OMPL_STATUS_OF: MappingProxyType[str, str] = MappingProxyType(
