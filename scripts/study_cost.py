@@ -13,7 +13,6 @@ Check-equivalents: core-seconds per trial divided by the cost of one raw collisi
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
@@ -27,22 +26,19 @@ def main() -> int:
     ap.add_argument("--wall", type=float, required=True, help="the job's wall time [s]")
     ap.add_argument("--workers", type=int, default=0, help="worker processes (0: all cores)")
     args = ap.parse_args()
-    records = args.run_dir / "records.jsonl"
-    if not records.is_file():
+    if not (args.run_dir / "records.jsonl").is_file():
         print(f"study_cost: no records.jsonl in {args.run_dir}", file=sys.stderr)
         return 1
-    keys = set()
-    with records.open(encoding="utf-8") as f:
-        for line in f:
-            if line.strip():
-                keys.add(json.dumps(json.loads(line)["key"], sort_keys=True))
+    from graspbench.experiment.store import RecordStore
+
+    n_trials = len(RecordStore(args.run_dir, read_only=True))  # each trial once, retries included
     from graspbench.world.scene import World, WorldSpec
 
     workers = args.workers or os.cpu_count() or 1
     raw = raw_check_us(World(WorldSpec("master_chef_can")))
-    per_trial = args.wall * workers / max(len(keys), 1)
+    per_trial = args.wall * workers / max(n_trials, 1)
     line = (
-        f"{len(keys)} trials in {args.wall:.0f} s on {workers} workers: {per_trial:.2f} core-s per trial = "
+        f"{n_trials} trials in {args.wall:.0f} s on {workers} workers: {per_trial:.2f} core-s per trial = "
         f"{1e6 * per_trial / raw:,.0f} check-equivalents (one raw check {raw:.2f} µs on the master_chef_can "
         f"task model; load average {os.getloadavg()[0]:.1f})"
     )

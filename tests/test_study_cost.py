@@ -14,8 +14,21 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_cost_line_counts_trials_and_writes_cost_txt(tmp_path: Path) -> None:
     run = tmp_path / "run"
     run.mkdir()
-    keys = [{"task": "pick_place", "object": "can", "trial": t} for t in (0, 1, 2, 3)]
-    lines = [json.dumps({"key": k, "rows": []}) for k in [*keys, keys[0]]]  # a retried trial counts once
+    keys = [
+        {
+            "task": "pick_place",
+            "variant": "on_table",
+            "object": "can",
+            "receiver": None,
+            "trial": t,
+            "seed": 0,
+        }
+        for t in (0, 1, 2, 3)
+    ]
+    error = [{"selection": "avg", "failure_reason": "error"}]
+    done = [{"selection": "avg", "failure_reason": ""}]
+    records = [(keys[0], error), *((k, done) for k in keys)]  # trial 0 failed, then was retried: once
+    lines = [json.dumps({"key": k, "rows": rows}) for k, rows in records]
     (run / "records.jsonl").write_text("\n".join(lines) + "\n", encoding="utf-8")
     out = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "study_cost.py"), str(run), "--wall", "10", "--workers", "2"],
