@@ -87,6 +87,7 @@ def first_feasible_pose(
     preshapes: npt.ArrayLike,
     psi: npt.ArrayLike,
     psi_exist: npt.ArrayLike | None = None,
+    usable: npt.ArrayLike | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """For each grasp, the first object pose of a list at which it is feasible, and m_a there.
 
@@ -99,15 +100,20 @@ def first_feasible_pose(
     not rely on the object's placement afterwards: this function moves it through the options.
 
     Args:
-        T_world_object_options: (K, 4, 4) candidate object poses in the order to try.
+        T_world_object_options: (K, 4, 4) candidate object poses in the order to try, the same
+            for every grasp; or (G, K, 4, 4), each grasp's own (a goal that places the hand).
         T_object_hand: (G, 4, 4) grasps. preshapes: (G, n_hand).
         psi: Arm-angle grid of m_a [rad]. psi_exist: grid of the existence test (default: psi).
+        usable: (G, K) which options each grasp may use (default: all).
 
     Returns:
         ``(index, m_a)``: (G,) index of the first feasible option (-1 if none) and m_a there (0 if none).
     """
-    opts = spatial.validate_T(T_world_object_options, "goal pose options").reshape(-1, 4, 4)
     T_oh = np.asarray(T_object_hand, dtype=float).reshape(-1, 4, 4)
+    opts = np.asarray(T_world_object_options, dtype=float)
+    shared = opts.ndim != 4
+    opts = spatial.validate_T(opts, "goal pose options")
+    opts = opts.reshape(-1, 4, 4) if shared else opts.reshape(T_oh.shape[0], -1, 4, 4)
     pre = np.asarray(preshapes, dtype=float).reshape(T_oh.shape[0], -1)
     psi_f = np.asarray(psi, dtype=float)
     psi_e = psi_f if psi_exist is None else np.asarray(psi_exist, dtype=float)
@@ -117,46 +123,60 @@ def first_feasible_pose(
     reuse = bool(match.any(axis=0).all())
     if reuse:
         psi_e, psi_rest = psi_f[match.any(axis=1)], psi_f[~match.any(axis=1)]
-    K, G = opts.shape[0], T_oh.shape[0]
+    K, G = opts.shape[-3], T_oh.shape[0]
+    use = np.ones((G, K), dtype=bool) if usable is None else np.asarray(usable, dtype=bool).reshape(G, K)
     index = np.full(G, -1, dtype=int)
     m_a = np.zeros(G, dtype=int)
     if G == 0 or K == 0:
         return index, m_a
+
+    def settle(T_world_object: np.ndarray, cand: np.ndarray, q: np.ndarray, gi: np.ndarray, k: int) -> None:
+        """Check the IK solutions ``q`` of grasps ``cand[gi]`` with the object at one pose."""
+        checker.world.set_object_pose(T_world_object)
+        free = checker.free_mask(q, pre[cand[gi]])
+        n_free = np.bincount(gi[free], minlength=cand.size)
+        hit_local = np.nonzero(n_free)[0]
+        if hit_local.size == 0:
+            return
+        hit = cand[hit_local]
+        if reuse:
+            rest = (
+                arm_metric(arm, checker, T_world_object, T_oh[hit], pre[hit], psi_rest).m_a
+                if psi_rest.size
+                else 0
+            )
+            m_a[hit] = n_free[hit_local] + rest
+        else:
+            m_a[hit] = arm_metric(arm, checker, T_world_object, T_oh[hit], pre[hit], psi_f).m_a
+        index[hit] = k
+        todo[hit] = False
+
     # Kinematic pre-pass, lazily: the IK of a block of options for the grasps still without a
     # feasible pose (most grasps stop at one of the first options), blocks doubling from 4.
     todo = np.ones(G, dtype=bool)
     k0, size = 0, 4
     while k0 < K and todo.any():
         rows = np.nonzero(todo)[0]
-        block = opts[k0 : k0 + size]
-        ik = arm.ik_batch((block[:, None] @ T_oh[rows][None]).reshape(-1, 4, 4), psi_e)
-        ok = ik.ok.reshape(block.shape[0], rows.size, -1)
-        q_all = ik.q.reshape(block.shape[0], rows.size, ok.shape[-1], -1)
+        n_block = min(size, K - k0)
+        if shared:
+            poses = opts[k0 : k0 + n_block][:, None] @ T_oh[rows][None]
+        else:
+            poses = np.swapaxes(opts[rows, k0 : k0 + n_block], 0, 1) @ T_oh[rows][None]
+        ik = arm.ik_batch(poses.reshape(-1, 4, 4), psi_e)
+        ok = ik.ok.reshape(n_block, rows.size, -1) & use[rows, k0 : k0 + n_block].T[..., None]
+        q_all = ik.q.reshape(n_block, rows.size, ok.shape[-1], -1)
         reach: np.ndarray = np.asarray(ok.any(axis=-1))
-        for j in range(block.shape[0]):
+        for j in range(n_block):
             k = k0 + j
             local = np.nonzero(todo[rows] & reach[j])[0]
             if local.size == 0:
                 continue
-            cand = rows[local]
-            checker.world.set_object_pose(opts[k])
-            gi_local, ci = np.nonzero(ok[j, local])
-            free = checker.free_mask(q_all[j, local[gi_local], ci], pre[cand[gi_local]])
-            n_free = np.bincount(gi_local[free], minlength=cand.size)
-            hit_local = np.nonzero(n_free)[0]
-            if hit_local.size == 0:
+            if shared:
+                gi_local, ci = np.nonzero(ok[j, local])
+                settle(opts[k], rows[local], q_all[j, local[gi_local], ci], gi_local, k)
                 continue
-            hit = cand[hit_local]
-            if reuse:
-                rest = (
-                    arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi_rest).m_a
-                    if psi_rest.size
-                    else 0
-                )
-                m_a[hit] = n_free[hit_local] + rest
-            else:
-                m_a[hit] = arm_metric(arm, checker, opts[k], T_oh[hit], pre[hit], psi_f).m_a
-            index[hit] = k
-            todo[hit] = False
-        k0, size = k0 + block.shape[0], 2 * size
+            for lo in local:  # each grasp puts the object somewhere else
+                (ci,) = np.nonzero(ok[j, lo])
+                settle(opts[rows[lo], k], rows[lo : lo + 1], q_all[j, lo, ci], np.zeros(ci.size, int), k)
+        k0, size = k0 + n_block, 2 * size
     return index, m_a

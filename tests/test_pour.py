@@ -13,6 +13,8 @@ from graspbench.tasks.pour import (
     PourConfig,
     PourGeometry,
     clearance_deficit,
+    hand_goal_frames,
+    hand_goal_object_poses,
     pour_poses,
     pour_radius,
     sample_pour,
@@ -285,6 +287,7 @@ def test_sample_pour_places_the_receiver_apart_and_orders_the_guesses_by_reach()
         {"rim_margin": -0.01},
         {"clearance": np.nan},
         {"region": (0.35, 0.80)},
+        {"goal_model": "gripper"},
     ],
 )
 def test_config_rejects_bad_values(kw: dict) -> None:
@@ -313,3 +316,99 @@ def test_rolls_turn_the_object_about_its_own_axis_only() -> None:
 def test_bad_rolls_are_refused() -> None:
     with pytest.raises(ConfigError, match="rolls_deg"):
         PourConfig(rolls_deg=())
+
+
+# ---------------------------------------------------------------------------- goal_model=hand
+def test_hand_frames_are_algorithm_3_as_printed() -> None:
+    c = np.array([0.6, -0.2, 0.722])
+    T = hand_goal_frames(c, CYLINDERS, 8, delta=0.03)
+    theta = 2 * np.pi * np.arange(8) / 8
+    r_m = pour_radius(CYLINDERS.receiver_radius, CYLINDERS.poured_radius)
+    for Ti, t in zip(T, theta, strict=True):
+        x = np.array([-np.cos(t), -np.sin(t), 0.0])
+        z = np.array([np.sin(t), -np.cos(t), 0.0])
+        np.testing.assert_allclose(Ti[:3, 0], x, atol=1e-12)
+        np.testing.assert_allclose(Ti[:3, 2], z, atol=1e-12)
+        np.testing.assert_allclose(Ti[:3, 1], np.cross(z, x), atol=1e-12)
+        p = c + np.array([r_m * np.cos(t), r_m * np.sin(t), 0.1])  # R.height 0.07 + δ
+        np.testing.assert_allclose(Ti[:3, 3], p, atol=1e-12)
+        assert np.linalg.det(Ti[:3, :3]) == pytest.approx(1.0)
+
+
+def _side_and_top_grasps() -> np.ndarray:
+    """Hand poses in a cylinder's frame: two side grasps (hand y along ∓ the main axis) and a top grasp."""
+    side = np.eye(4)
+    side[:3, :3] = np.column_stack([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])  # approach −x
+    side[:3, 3] = [0.03, 0.0, 0.12]
+    flipped = side.copy()
+    flipped[:3, :3] = side[:3, :3] @ np.diag([-1.0, -1.0, 1.0])  # the same approach, turned 180°
+    top = np.eye(4)
+    top[:3, :3] = np.diag([1.0, -1.0, -1.0])  # approach down the main axis
+    top[:3, 3] = [0.0, 0.0, 0.27]
+    return np.stack([side, flipped, top])
+
+
+def test_the_tilt_turns_the_hand_about_its_approach_and_points_the_object_into_the_receiver() -> None:
+    c = np.array([0.6, -0.2, 0.722])
+    frames = hand_goal_frames(c, CYLINDERS, 8)
+    tilts = np.deg2rad([20.0, 30.0])
+    T_oh = _side_and_top_grasps()
+    T_wo, ok = hand_goal_object_poses(frames, T_oh, CYLINDERS, c, tilts, clearance=0.01)
+    assert T_wo.shape == (3, 16, 4, 4) and ok.shape == (3, 16)
+    assert ok[:2].all() and not ok[2].any()  # a top grasp's axis is the approach axis: it cannot tilt
+    alpha = np.tile(tilts, 8)
+    for g in range(2):
+        T_wh = T_wo[g] @ T_oh[g]
+        frame = np.repeat(frames, 2, axis=0)
+        # The hand keeps Algorithm 3's approach axis and horizontal position; it only rises.
+        np.testing.assert_allclose(T_wh[:, :3, 2], frame[:, :3, 2], atol=1e-9)
+        np.testing.assert_allclose(T_wh[:, :2, 3], frame[:, :2, 3], atol=1e-9)
+        assert np.all(T_wh[:, 2, 3] >= frame[:, 2, 3] - 1e-12)
+        axis = T_wo[g, :, :3, 2]
+        np.testing.assert_allclose(axis[:, 2], -np.sin(alpha), atol=1e-9)  # α below the horizontal
+        inward = c[:2] - frame[:, :2, 3]
+        assert np.all(np.einsum("ij,ij->i", axis[:, :2], inward) > 0)  # the opening towards R's axis
+        rise = clearance_deficit(
+            CYLINDERS.outline @ np.swapaxes(T_wo[g, :, :3, :3], 1, 2) + T_wo[g, :, None, :3, 3],
+            c,
+            CYLINDERS,
+            0.01,
+        )
+        np.testing.assert_allclose(rise, 0.0, atol=1e-9)  # lifted clear of the receiver and the table
+
+
+def test_the_hand_frames_leave_the_object_where_the_grasp_puts_it() -> None:
+    """Two grasps at the same hand frame put the object in different places (the goal follows the grasp)."""
+    c = np.array([0.6, -0.2, 0.722])
+    frames = hand_goal_frames(c, CYLINDERS, 4)
+    T_oh = _side_and_top_grasps()[:2].copy()
+    T_oh[1, :3, 3] = [0.03, 0.0, 0.05]  # the same side grasp, lower on the can
+    T_wo, ok = hand_goal_object_poses(frames, T_oh, CYLINDERS, c, np.deg2rad([25.0]))
+    assert ok.all()
+    shift = np.linalg.norm(T_wo[0, :, :3, 3] - T_wo[1, :, :3, 3], axis=1)
+    assert np.all(shift > 0.05)
+
+
+def test_hand_goals_refuse_bad_arguments() -> None:
+    with pytest.raises(ConfigError, match="positive integer"):
+        hand_goal_frames([0.6, -0.2, 0.72], CYLINDERS, 0)
+    with pytest.raises(ConfigError, match="delta"):
+        hand_goal_frames([0.6, -0.2, 0.72], CYLINDERS, 8, delta=-0.1)
+    frames = hand_goal_frames([0.6, -0.2, 0.72], CYLINDERS, 4)
+    with pytest.raises(ConfigError, match="tilts"):
+        hand_goal_object_poses(frames, _side_and_top_grasps(), CYLINDERS, [0.6, -0.2, 0.72], [0.7])
+
+
+def test_a_hand_goal_instance_holds_hand_frames() -> None:
+    scene = SceneConfig()
+    poured, receiver = load_object("pringles"), load_object("red_cup")
+    cfg = PourConfig(goal_model="hand")
+    inst = sample_pour(np.random.default_rng(3), cfg, scene, poured, receiver, [0.0, 0.0, 1.0])
+    assert inst is not None and inst.goal_frame == "hand"
+    assert inst.goal_options.shape == (cfg.n_guesses, 4, 4)
+    assert inst.T_world_receiver is not None
+    geometry = PourGeometry.of(poured, receiver)
+    frames = hand_goal_frames(inst.T_world_receiver[:3, 3], geometry, cfg.n_guesses, cfg.delta)
+    # The same frames, nearest the shoulder first.
+    order = np.argsort(np.linalg.norm(frames[:, :3, 3] - [0.0, 0.0, 1.0], axis=1), kind="stable")
+    np.testing.assert_allclose(inst.goal_options, frames[order])

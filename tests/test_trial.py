@@ -472,3 +472,36 @@ def test_an_object_of_a_user_folder_with_the_poured_role_can_be_poured(tmp_path:
     assert bench(settings, key).world.object_model.name == "tube"
     # The same solid as the pringles can: the same trial, up to the key's name in the seeds.
     assert result.instance is not None and result.n_grasps == len(bench(SETTINGS, POUR_KEY).grasps)
+
+
+# ---------------------------------------------------------------------------- goal_model=hand
+HAND_GOAL = dataclasses.replace(SETTINGS, pour=dataclasses.replace(SETTINGS.pour, goal_model="hand"))
+HAND_KEY = TrialKey("pour", "pour", "white_cup", "red_cup", 1, 0)  # every selection plans well within budget
+
+
+def test_a_hand_goal_trial_places_the_hand_and_lets_the_grasp_place_the_object() -> None:
+    r = trial_result(HAND_GOAL, HAND_KEY)
+    assert r.instance is not None and r.ranking is not None
+    inst, rank = r.instance, r.ranking
+    assert inst.goal_frame == "hand" and inst.T_world_receiver is not None
+    b = bench(HAND_GOAL, HAND_KEY)
+    n_tilts = len(HAND_GOAL.pour.tilts_deg)
+    goals = np.nonzero(rank.goal_index >= 0)[0]
+    assert goals.size > 0
+    for g in goals:
+        frame = inst.goal_options[rank.goal_index[g] // n_tilts]
+        T_wh = rank.T_world_goal[g] @ b.T_object_hand[g]
+        np.testing.assert_allclose(T_wh[:3, 2], frame[:3, 2], atol=1e-9)  # the approach is the tangent
+        np.testing.assert_allclose(T_wh[:2, 3], frame[:2, 3], atol=1e-9)
+        axis = rank.T_world_goal[g][:3, 2]
+        tilt = np.rad2deg(np.arcsin(-axis[2]))
+        assert min(HAND_GOAL.pour.tilts_deg) - 1e-6 <= tilt <= max(HAND_GOAL.pour.tilts_deg) + 1e-6
+    assert np.all(np.isnan(rank.T_world_goal[rank.goal_index < 0]))
+    for s in r.selections:
+        assert s.state is not None and s.grasp_id is not None
+        goal = rank.goal_pose(s.grasp_id)
+        if goal is not None:
+            np.testing.assert_array_equal(s.state.T_world_goal, goal)
+    rows = rows_of(r)
+    assert any(row["plan_success"] for row in rows)
+    assert _strip(run_trial(HAND_GOAL, HAND_KEY)) == _strip(rows)

@@ -21,4 +21,5 @@ pour:
   min_pour_tilt_deg: 20.0  # least tilt below the horizontal of a pouring pose: the content must run out [deg]
   rim_margin: 0.01         # the opening stays this far inside the receiver's inner rim, seen from above [m]
   clearance: 0.01          # the poured object stays this high over the receiver's rim and the table [m]
+  goal_model: object       # Algorithm 3's reading: object (posed to pour) | hand (the paper's printed hand frames)
   max_resample: 50

@@ -41,7 +41,7 @@ from graspbench.sim.execute import Execution, execute
 from graspbench.sim.model import PhysicsModel, build_physics_model
 from graspbench.tasks.conditions import validate_condition
 from graspbench.tasks.pick_place import FIXTURE_OF_VARIANT, sample_pick_place
-from graspbench.tasks.pour import sample_pour
+from graspbench.tasks.pour import PourGeometry, hand_goal_object_poses, sample_pour
 from graspbench.tasks.sampling import SamplingRegion, TaskInstance
 from graspbench.vocabulary import (
     EXEC_COLUMNS,
@@ -249,6 +249,7 @@ class Ranking:
         m_g: (G,) grasp metric [m].
         time_start_s: Wall time of m_a at the start [s].
         time_goal_s: Wall time of the goal guesses [s].
+        T_world_goal: (G, 4, 4) object pose at each grasp's goal guess (NaN: none).
     """
 
     start: ArmMetric
@@ -257,6 +258,12 @@ class Ranking:
     m_g: np.ndarray
     time_start_s: float
     time_goal_s: float
+    T_world_goal: np.ndarray
+
+    def goal_pose(self, grasp_id: int) -> np.ndarray | None:
+        """(4, 4) object pose at a grasp's goal guess, ``None`` if it has none."""
+        g = int(grasp_id)
+        return None if self.goal_index[g] < 0 else self.T_world_goal[g]
 
     @property
     def m_a_start(self) -> np.ndarray:
@@ -288,9 +295,10 @@ def rank_instance(
     w.set_fixture_pose(instance.T_world_fixture)
     w.set_receiver_pose(instance.T_world_receiver)
     options = instance.goal_options
-    options = options[[not w.object_collides(T) for T in options]]
-    if options.shape[0] == 0:
-        return None
+    if instance.goal_frame == "object":
+        options = options[[not w.object_collides(T) for T in options]]
+        if options.shape[0] == 0:
+            return None
     T_s = instance.T_world_start
     w.set_object_pose(T_s)
     t0 = time.perf_counter()
@@ -305,17 +313,50 @@ def rank_instance(
     goal_index = np.full(n, -1, dtype=int)
     m_a_goal = np.zeros(n, dtype=int)
     gi = np.nonzero(G)[0]
+    usable = None
+    if instance.goal_frame == "hand":
+        options, usable = _hand_goal_options(settings, b, instance, gi)
     with b.checker.labelled("goal guesses"), b.checker.prefiltering():
         idx, mg = first_feasible_pose(
-            b.arm, b.checker, options, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist
+            b.arm, b.checker, options, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist, usable
         )
     goal_index[gi], m_a_goal[gi] = idx, mg
+    T_goal = np.full((n, 4, 4), np.nan)
+    found = idx >= 0
+    T_goal[gi[found]] = options[idx[found]] if options.ndim == 3 else options[found, idx[found]]
     t_goal = time.perf_counter() - t0
     w.set_object_pose(T_s)
-    if not np.any(idx >= 0):
+    if not np.any(found):
         return None  # the goal is out of reach for every grasp: not a valid instance
-    kept = dataclasses.replace(instance, goal_options=options)
-    return kept, Ranking(start, goal_index, m_a_goal, b.m_g, t_start, t_goal)
+    kept = dataclasses.replace(instance, goal_options=options) if options.ndim == 3 else instance
+    return kept, Ranking(start, goal_index, m_a_goal, b.m_g, t_start, t_goal, T_goal)
+
+
+def _hand_goal_options(
+    settings: StudySettings, b: Bench, instance: TaskInstance, gi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each grasp's object poses at the hand frames of a ``goal_model=hand`` pouring instance.
+
+    Returns:
+        ``(T_world_object, usable)``: (len(gi), K, 4, 4) poses of the object held by grasps
+        ``gi`` (:func:`~graspbench.tasks.pour.hand_goal_object_poses`) and (len(gi), K) whether
+        the grasp can tilt so there and the object is then clear of the table and the receiver.
+    """
+    w = b.world
+    if w.receiver_model is None or instance.T_world_receiver is None:
+        raise ConfigError("a pouring goal that places the hand needs a receiver")
+    cfg = settings.pour
+    T, ok = hand_goal_object_poses(
+        instance.goal_options,
+        b.T_object_hand[gi],
+        PourGeometry.of(w.object_model, w.receiver_model),
+        instance.T_world_receiver[:3, 3],
+        cfg.tilts,
+        cfg.clearance,
+    )
+    for g, k in zip(*np.nonzero(ok), strict=True):
+        ok[g, k] = not w.object_collides(T[g, k])
+    return T, ok
 
 
 def draw_instance(
@@ -394,10 +435,9 @@ def plan_grasp(
         The outcome (segments with joint paths and held flags) and the world state it was checked in.
     """
     g = int(grasp_id)
-    gi = int(ranking.goal_index[g])
     state = PlanState(
         T_world_start=instance.T_world_start,
-        T_world_goal=instance.goal_options[gi] if gi >= 0 else None,
+        T_world_goal=ranking.goal_pose(g),
         T_world_fixture=instance.T_world_fixture,
         T_world_receiver=instance.T_world_receiver,
         T_object_hand=b.T_object_hand[g],

@@ -42,10 +42,13 @@ from graspbench.world.scene import SceneConfig
 
 __all__ = [
     "DEFAULT_TILTS",
+    "GOAL_MODELS",
     "RECEIVER_CLEARANCE",
     "PourConfig",
     "PourGeometry",
     "clearance_deficit",
+    "hand_goal_frames",
+    "hand_goal_object_poses",
     "pour_poses",
     "pour_radius",
     "sample_pour",
@@ -57,6 +60,11 @@ RECEIVER_CLEARANCE = 0.05
 
 DEFAULT_TILTS = (float(np.deg2rad(20.0)), float(np.deg2rad(25.0)), float(np.deg2rad(30.0)))
 """Tilts of the poured object's main axis below the horizontal [rad]."""
+
+GOAL_MODELS = ("object", "hand")
+"""Readings of Algorithm 3: ``object`` places the poured object around the receiver and lets the grasp
+decide the hand (:func:`pour_poses`); ``hand`` places the hand as the paper's algorithm prints it and
+lets the grasp decide the object (:func:`hand_goal_frames`, :func:`hand_goal_object_poses`)."""
 
 MAX_TILT = float(np.deg2rad(30.0))
 """The paper's largest tilt of the main axis below the horizontal [rad]."""
@@ -355,6 +363,103 @@ def pour_poses(
     return spatial.make_T(R, origin), th, ti
 
 
+def hand_goal_frames(
+    p_receiver: npt.ArrayLike, geometry: PourGeometry, n: int, delta: float = 0.03
+) -> np.ndarray:
+    """Algorithm 3 as the paper prints it: N hand frames around the receiver, before the tilt.
+
+    At θ_i = 2π·i/N the hand's origin is at r_m = R.radius/2 + P.radius from R's axis and
+    R.height + δ over R's bottom; its x axis points at R's axis, (−cos θ, −sin θ, 0), its
+    approach axis z is the tangent of R's perimeter, (sin θ, −cos θ, 0), and y = z × x points
+    down. The grasp, not the algorithm, then decides where the poured object is.
+
+    Args:
+        p_receiver: World position (3,) of the receiver's frame (centre of its bottom) [m].
+        geometry: Shapes of the poured object and the receiver.
+        n: Number N of angles around the receiver.
+        delta: Height δ of the hand over the receiver's rim [m].
+
+    Returns:
+        (N, 4, 4) poses T_world_hand, ordered by θ.
+    """
+    if int(n) != n or n <= 0:
+        raise ConfigError(f"number of pouring goal guesses N must be a positive integer, got {n}")
+    if not (np.isfinite(delta) and delta >= 0):
+        raise ConfigError(f"pouring delta must be non-negative, got {delta}")
+    c = np.asarray(p_receiver, dtype=float)
+    theta = 2 * np.pi * np.arange(int(n)) / int(n)
+    ct, st, zero = np.cos(theta), np.sin(theta), np.zeros(theta.size)
+    x = np.stack([-ct, -st, zero], axis=-1)
+    z = np.stack([st, -ct, zero], axis=-1)
+    R = np.stack([x, np.cross(z, x), z], axis=-1)
+    r_m = pour_radius(geometry.receiver_radius, geometry.poured_radius)
+    p = c + np.stack([r_m * ct, r_m * st, np.full(theta.size, geometry.receiver_height + delta)], axis=-1)
+    return spatial.make_T(R, p)
+
+
+def hand_goal_object_poses(
+    T_world_hand: npt.ArrayLike,
+    T_object_hand: npt.ArrayLike,
+    geometry: PourGeometry,
+    p_receiver: npt.ArrayLike,
+    tilts: npt.ArrayLike = DEFAULT_TILTS,
+    clearance: float = 0.01,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The tilt of Algorithm 3's hand frames, and where each grasp then puts the poured object.
+
+    The hand turns about its approach axis (the tangent of R's perimeter: the one rotation that
+    keeps the frame the algorithm chose) until the grasped object's main axis points down by the
+    tilt α below the horizontal, its opening towards R's axis. A grasp whose main axis makes an
+    angle of less than α with the plane normal to the approach axis cannot tilt so at that frame
+    (a top grasp, whose main axis is the approach axis, never can). Where the held object would
+    dip into R or the table (the paper's height leaves that open), hand and object rise together
+    by the least height that keeps every point of the object ``clearance`` over R's rim and the
+    table (:func:`clearance_deficit`).
+
+    Args:
+        T_world_hand: (K, 4, 4) hand frames before the tilt (:func:`hand_goal_frames`).
+        T_object_hand: (G, 4, 4) grasps: the hand's pose in the poured object's frame.
+        geometry: Shapes of the poured object and the receiver.
+        p_receiver: World position (3,) of the receiver's frame [m].
+        tilts: Tilts α of the main axis below the horizontal, each in [0, π/6] [rad].
+        clearance: Height [m] of the object over R's rim (where over it) and over the table.
+
+    Returns:
+        ``(T_world_object, ok)``: (G, K·T, 4, 4) object poses, per grasp, ordered by frame then
+        tilt, and (G, K·T) whether the grasp can tilt so there (the pose is the untilted one
+        where it cannot).
+    """
+    T_h = spatial.validate_T(T_world_hand, "T_world_hand").reshape(-1, 4, 4)
+    T_oh = spatial.validate_T(T_object_hand, "T_object_hand").reshape(-1, 4, 4)
+    alpha = np.atleast_1d(np.asarray(tilts, dtype=float))
+    _check_tilts(alpha)
+    if not (np.isfinite(clearance) and clearance >= 0):
+        raise ConfigError(f"pouring clearance must be non-negative, got {clearance}")
+    G, K, A = T_oh.shape[0], T_h.shape[0], alpha.size
+    # The main axis (object z) in the hand frame: the last row of R_object_hand.
+    a = T_oh[:, 2, :3]
+    rho = np.hypot(a[:, 0], a[:, 1])
+    # Turning by β about the hand's z: the axis's world height is −ρ·cos(β − φ) (y points down) and
+    # its component towards R's axis ρ·sin(φ − β); the inward solution is β = φ − arccos(sin α / ρ).
+    phi = np.arctan2(a[:, 0], a[:, 1])
+    ratio = np.sin(alpha)[None, :] / np.maximum(rho, 1e-12)[:, None]  # (G, A)
+    ok_ga = ratio <= 1.0 - 1e-9
+    beta = phi[:, None] - np.arccos(np.clip(ratio, -1.0, 1.0))
+    beta = np.where(ok_ga, beta, 0.0)
+    cb, sb = np.cos(beta), np.sin(beta)
+    Rz = np.zeros((G, A, 4, 4))
+    Rz[..., 0, 0], Rz[..., 0, 1], Rz[..., 1, 0], Rz[..., 1, 1] = cb, -sb, sb, cb
+    Rz[..., 2, 2] = Rz[..., 3, 3] = 1.0
+    T_ho = spatial.inv_T(T_oh)  # (G, 4, 4) the object in the hand frame
+    T = T_h[None, :, None] @ (Rz[:, None] @ T_ho[:, None, None])  # (G, K, A, 4, 4)
+    T = T.reshape(G, K * A, 4, 4)
+    ok = np.broadcast_to(ok_ga[:, None, :], (G, K, A)).reshape(G, K * A).copy()
+    flat = T.reshape(-1, 4, 4)
+    rise = _posed_deficit(geometry.outline, flat[:, :3, :3], flat[:, :3, 3], p_receiver, geometry, clearance)
+    T[..., 2, 3] += rise.reshape(G, K * A)
+    return T, ok
+
+
 def tilt_path(
     T_world_pour: npt.ArrayLike,
     geometry: PourGeometry,
@@ -444,6 +549,10 @@ class PourConfig:
         rim_margin: How far inside the receiver's inner rim the opening stays, seen from above [m].
         clearance: Height of the poured object over the receiver's rim and over the table, at the
             pouring pose and on the way into it [m].
+        goal_model: The reading of Algorithm 3 (:data:`GOAL_MODELS`): ``object`` (ours: the
+            object is posed to pour and the grasp decides the hand) or ``hand`` (the paper's
+            printed algorithm: the hand is posed around the receiver, with δ = ``delta`` over
+            its rim, and the grasp decides the object).
     """
 
     region: SamplingRegion = field(
@@ -456,8 +565,13 @@ class PourConfig:
     min_pour_tilt_deg: float = 20.0
     rim_margin: float = 0.01
     clearance: float = 0.01
+    goal_model: str = "object"
 
     def __post_init__(self) -> None:
+        if self.goal_model not in GOAL_MODELS:
+            raise ConfigError(
+                f"task.pour.goal_model must be one of {', '.join(GOAL_MODELS)}, got {self.goal_model!r}"
+            )
         if not isinstance(self.region, SamplingRegion):
             raise ConfigError(f"task.pour.region must be a SamplingRegion, got {type(self.region).__name__}")
         if int(self.n_guesses) != self.n_guesses or self.n_guesses <= 0:
@@ -504,8 +618,10 @@ def sample_pour(
 
     Draws, in this order: the start position and yaw; the receiver's position, at least the
     region's separation (and both footprints) away from the start; the receiver's yaw. The goal
-    options are Algorithm 3's poses around the receiver (:func:`pour_poses`), those nearest the
-    shoulder (on the robot's side of the receiver) first.
+    options are Algorithm 3's poses around the receiver, those nearest the shoulder (on the robot's
+    side of the receiver) first: poses of the poured object (:func:`pour_poses`), or with
+    ``goal_model=hand`` hand frames (:func:`hand_goal_frames`), which each grasp turns into poses of
+    the object when it is ranked (:func:`hand_goal_object_poses`).
 
     Args:
         rng: The trial's generator.
@@ -528,16 +644,20 @@ def sample_pour(
     if xy_r is None:
         return None
     T_rec = upright_pose(xy_r, rng.uniform(-np.pi, np.pi), z_table)
-    options, _, _ = pour_poses(
-        T_rec[:3, 3],
-        PourGeometry.of(poured, receiver),
-        cfg.n_guesses,
-        cfg.tilts,
-        cfg.delta,
-        cfg.rolls,
-        cfg.rim_margin,
-        cfg.clearance,
-    )
+    geometry = PourGeometry.of(poured, receiver)
+    if cfg.goal_model == "hand":
+        options = hand_goal_frames(T_rec[:3, 3], geometry, cfg.n_guesses, cfg.delta)
+    else:
+        options, _, _ = pour_poses(
+            T_rec[:3, 3],
+            geometry,
+            cfg.n_guesses,
+            cfg.tilts,
+            cfg.delta,
+            cfg.rolls,
+            cfg.rim_margin,
+            cfg.clearance,
+        )
     d = np.linalg.norm(options[:, :3, 3] - np.asarray(shoulder, dtype=float), axis=1)
     options = options[np.argsort(d, kind="stable")]
-    return TaskInstance("pour", T_s, options, T_world_receiver=T_rec)
+    return TaskInstance("pour", T_s, options, T_world_receiver=T_rec, goal_frame=cfg.goal_model)

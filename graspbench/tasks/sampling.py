@@ -184,11 +184,13 @@ class TaskInstance:
     Attributes:
         task: ``pick_place`` or ``pour``.
         T_world_start: (4, 4) start pose of the manipulated object.
-        goal_options: (K, 4, 4) goal poses of the object in the order the goal guesses try them
-            (Algorithm 1's yaw offsets, or Algorithm 3's poses around the receiver).
+        goal_options: (K, 4, 4) goal poses in the order the goal guesses try them (Algorithm 1's
+            yaw offsets, or Algorithm 3's poses around the receiver): of the object, or of the hand
+            when ``goal_frame`` is ``hand`` (each grasp then implies its own object poses).
         p_goal: (3,) pick-and-place goal position [m]; ``None`` for pouring.
         T_world_fixture: (4, 4) pose of the box of an ``on_box`` / ``in_box`` goal, else ``None``.
         T_world_receiver: (4, 4) pose of the pouring receiver, else ``None``.
+        goal_frame: ``object`` or ``hand``: what ``goal_options`` place.
     """
 
     task: str
@@ -197,3 +199,4 @@ class TaskInstance:
     p_goal: np.ndarray | None = None
     T_world_fixture: np.ndarray | None = None
     T_world_receiver: np.ndarray | None = None
+    goal_frame: str = "object"
