@@ -159,15 +159,17 @@ def test_every_group_option_composes(group, option):
         cfg = _compose(f"{group}={option}")
         assert cfg[group] is None
     else:
-        from graspbench.sim.config import ARMS_WITH_EXECUTION
-
-        planning_only = group == "robot" and option not in ARMS_WITH_EXECUTION  # refused with physics
-        cfg = _compose(f"{group}={option}", *(["execute=none"] if planning_only else []))
+        cfg = _compose(f"{group}={option}")
         with open(configs_dir() / group / f"{option}.yaml") as f:
             written = yaml.safe_load(f)
-        composed = OmegaConf.to_container(cfg[group], resolve=True)
-        assert isinstance(composed, dict)
-        _assert_contains(composed, written, group)
+        if group in written:  # a global package (robot/iiwa14.yaml also sets the execution's limits)
+            composed = OmegaConf.to_container(cfg, resolve=True)
+            assert isinstance(composed, dict)
+            _assert_contains(composed, written, "")
+        else:
+            composed = OmegaConf.to_container(cfg[group], resolve=True)
+            assert isinstance(composed, dict)
+            _assert_contains(composed, written, group)
     if group == "object":
         in_a_study = option in PICK_PLACE_OBJECTS or option in POURED
         if in_a_study:
@@ -539,3 +541,30 @@ def test_a_study_with_no_object_or_a_stray_receiver_is_refused():
     with pytest.raises(ConfigError, match="no receivers") as info:
         study_from_config(_study(stray))
     _one_line_error(info.value)
+
+
+def test_each_robot_executes_under_its_own_joint_limits() -> None:
+    from graspbench.sim.config import (
+        IIWA14_ACCELERATION_LIMITS,
+        IIWA14_VELOCITY_LIMITS,
+        LWA4_ACCELERATION_LIMITS,
+        LWA4_VELOCITY_LIMITS,
+    )
+
+    lwa4 = study_from_config(_compose("+experiment=smoke")).settings.execute
+    iiwa = study_from_config(_compose("+experiment=smoke", "robot=iiwa14")).settings.execute
+    assert lwa4 is not None and iiwa is not None
+    assert lwa4.velocity_limits == LWA4_VELOCITY_LIMITS
+    assert lwa4.acceleration_limits == LWA4_ACCELERATION_LIMITS
+    assert iiwa.velocity_limits == IIWA14_VELOCITY_LIMITS
+    assert iiwa.acceleration_limits == IIWA14_ACCELERATION_LIMITS
+    # Every other execution setting is the same; execute=none drops them all.
+    own = ExecConfig(velocity_limits=IIWA14_VELOCITY_LIMITS, acceleration_limits=IIWA14_ACCELERATION_LIMITS)
+    assert iiwa == own
+    none = study_from_config(_compose("+experiment=smoke", "robot=iiwa14", "execute=none"))
+    assert none.settings.execute is None
+    # A user's own limits win over the robot's.
+    mine = study_from_config(
+        _compose("+experiment=smoke", "robot=iiwa14", "execute.velocity_limits=[1,1,1,1,1,1,1]")
+    )
+    assert mine.settings.execute is not None and mine.settings.execute.velocity_limits == (1.0,) * 7

@@ -172,21 +172,21 @@ def test_smoke_trial_with_the_iiwa() -> None:
     assert any(r["plan_success"] for r in rows)
 
 
-def test_physics_execution_of_the_iiwa_is_refused_in_one_line() -> None:
-    """Its execution is not set up yet (joint limits, servos): a study must choose execute=none."""
-    import pytest
+def test_the_iiwa_executes_its_plans_in_physics() -> None:
+    """Its servos hold the planned path (tracking within a few mrad) and it picks and places the object."""
+    from graspbench.sim.config import IIWA14_ACCELERATION_LIMITS, IIWA14_VELOCITY_LIMITS, ExecConfig
 
-    from graspbench.errors import ConfigError
-    from graspbench.experiment.settings import StudySettings
+    cfg = ExecConfig(velocity_limits=IIWA14_VELOCITY_LIMITS, acceleration_limits=IIWA14_ACCELERATION_LIMITS)
+    rows = run_trial(
+        StudySettings(robot="iiwa14", execute=cfg), TrialKey("pick_place", "on_table", "pringles", None, 0, 0)
+    )
+    executed = [r for r in rows if r["plan_success"]]
+    assert executed and all(r["error"] == "" for r in rows)
+    assert all(r["exec_tracking_error_rad"] < 0.05 for r in executed)
+    assert any(r["exec_success"] for r in executed)
 
-    with pytest.raises(
-        ConfigError, match=r"robot 'iiwa14' is not set up for physics execution.*execute=none"
-    ):
-        StudySettings(robot="iiwa14")
-    assert StudySettings(robot="iiwa14", execute=None).robot == "iiwa14"
 
-
-def test_the_cli_runs_a_planning_study_of_the_iiwa_and_refuses_physics(tmp_path) -> None:
+def test_the_cli_runs_a_study_of_the_iiwa(tmp_path) -> None:
     import subprocess
     import sys
     from pathlib import Path
@@ -194,9 +194,6 @@ def test_the_cli_runs_a_planning_study_of_the_iiwa_and_refuses_physics(tmp_path)
     exe = str(Path(sys.executable).parent / "graspbench")
     common = ["+experiment=smoke", "trials=1", "robot=iiwa14", "output.progress=false",
               f"output.run_dir={tmp_path}/run", f"output.report_dir={tmp_path}/rep"]  # fmt: skip
-    bad = subprocess.run([exe, *common], capture_output=True, text=True)
-    assert bad.returncode != 0 and "not set up for physics execution" in bad.stderr
-    assert bad.stderr.strip().count("\n") == 0 and not (tmp_path / "run").exists()
     ok = subprocess.run([exe, *common, "execute=none"], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     assert (tmp_path / "run" / "records.parquet").exists()

@@ -22,16 +22,8 @@
           <geom friction="1.2 0.01 0.001" condim="4"/>
         </default>
       </default>
-      <!-- Joint ranges: KUKA LBR iiwa 14 R820 data sheet (A1-A7: 170, 120, 170, 120, 170, 120, 175 deg). -->
-      <default class="a170">
-        <joint range="-2.96706 2.96706"/>
-      </default>
-      <default class="a120">
-        <joint range="-2.0944 2.0944"/>
-      </default>
-      <default class="a175">
-        <joint range="-3.05433 3.05433"/>
-      </default>
+      <!-- Joint ranges (on each joint below): KUKA LBR iiwa 14 R820 data sheet, A1-A7: 170, 120, 170, 120,
+        170, 120, 175 deg. The size classes give each joint its servo, damping and armature. -->
       <default class="size1">
         <joint armature="0.5" damping="100"/>
         <position kp="6000"/>
@@ -73,12 +65,12 @@
       <geom name="base_collision" class="collision" type="cylinder" size="0.105" fromto="0 0 0 0 0 0.1575"/>
       <body name="link1" pos="0 0 0.1575">
         <inertial pos="0 0 0.1013" mass="5.76" diaginertia="0.0289 0.0289 0.0184"/>
-        <joint name="joint1" class="a170"/>
+        <joint name="joint1" class="size1" range="-2.96706 2.96706"/>
         <geom class="visual_link" type="cylinder" size="0.08" fromto="0 0 0 0 0 0.11"/>
         <geom name="link1_collision" class="collision" type="cylinder" size="0.08" fromto="0 0 0 0 0 0.11"/>
         <body name="link2" pos="0 0 0.2025" quat="0.5 -0.5 -0.5 -0.5">
           <inertial pos="0.1023 0 0" mass="6.35" diaginertia="0.0257 0.035 0.035"/>
-          <joint name="joint2" class="a120"/>
+          <joint name="joint2" class="size1" range="-2.0944 2.0944"/>
           <geom class="visual" type="sphere" size="0.09"/>
           <geom name="shoulder_collision" class="collision" type="sphere" size="0.09"/>
           <geom class="visual" type="cylinder" size="0.07" fromto="0.09 0 0 0.2045 0 0"/>
@@ -86,13 +78,13 @@
             fromto="0.09 0 0 0.2045 0 0"/>
           <body name="link3" pos="0.2045 0 0" quat="0.5 0.5 0.5 0.5">
             <inertial pos="0 0 0.1078" mass="3.5" diaginertia="0.0178 0.0178 0.0086"/>
-            <joint name="joint3" class="a170"/>
+            <joint name="joint3" class="size2" range="-2.96706 2.96706"/>
             <geom class="visual_link" type="cylinder" size="0.07" fromto="0 0 0 0 0 0.14"/>
             <geom name="upper_arm_collision" class="collision" type="cylinder" size="0.07"
               fromto="0 0 0 0 0 0.14"/>
             <body name="link4" pos="0 0 0.2155" quat="0.5 -0.5 -0.5 -0.5">
               <inertial pos="0.0923 0 0" mass="3.5" diaginertia="0.0098 0.0149 0.0149"/>
-              <joint name="joint4" class="a120"/>
+              <joint name="joint4" class="size2" range="-2.0944 2.0944"/>
               <geom class="visual" type="sphere" size="0.08"/>
               <geom name="elbow_collision" class="collision" type="sphere" size="0.08"/>
               <geom class="visual" type="cylinder" size="0.065" fromto="0.08 0 0 0.1845 0 0"/>
@@ -100,7 +92,7 @@
                 fromto="0.08 0 0 0.1845 0 0"/>
               <body name="link5" pos="0.1845 0 0" quat="0.5 0.5 0.5 0.5">
                 <inertial pos="0 0 0.1078" mass="3.5" diaginertia="0.0162 0.0162 0.0053"/>
-                <joint name="joint5" class="a170"/>
+                <joint name="joint5" class="size3" range="-2.96706 2.96706"/>
                 <!-- The forearm narrows to a 40 mm neck that stops 65.5 mm short of the wrist centre so the
                   flange clears it by 7.6 mm at |q6| = 120 deg: no link5-link7 exclusion needed. -->
                 <geom class="visual_link" type="cylinder" size="0.06" fromto="0 0 0 0 0 0.09"/>
@@ -111,12 +103,12 @@
                   fromto="0 0 0.09 0 0 0.15"/>
                 <body name="link6" pos="0 0 0.2155" quat="0.5 -0.5 -0.5 -0.5">
                   <inertial pos="0.0405 0 0" mass="1.8" diaginertia="0.0044 0.0032 0.0032"/>
-                  <joint name="joint6" class="a120"/>
+                  <joint name="joint6" class="size4" range="-2.0944 2.0944"/>
                   <geom class="visual" type="sphere" size="0.07"/>
                   <geom name="wrist_collision" class="collision" type="sphere" size="0.07"/>
                   <body name="link7" pos="0.081 0 0" quat="0.5 0.5 0.5 0.5">
                     <inertial pos="0 0 0.0225" mass="1.2" diaginertia="0.00081 0.00081 0.0012"/>
-                    <joint name="joint7" class="a175"/>
+                    <joint name="joint7" class="size4" range="-3.05433 3.05433"/>
                     <geom class="visual" type="cylinder" size="0.045" fromto="0 0 0 0 0 0.045"/>
                     <geom name="flange_collision" class="collision" type="cylinder" size="0.045"
                       fromto="0 0 0 0 0 0.045"/>

@@ -29,7 +29,7 @@ from dataclasses import dataclass, fields
 
 from graspbench.errors import ConfigError
 
-ARMS_WITH_EXECUTION: tuple[str, ...] = ("lwa4",)
+ARMS_WITH_EXECUTION: tuple[str, ...] = ("lwa4", "iiwa14")
 """Arms whose joint limits and servos physics execution is set up for (the others plan only)."""
 
 LWA4_VELOCITY_LIMITS: tuple[float, ...] = (0.436, 0.436, 0.419, 0.419, 0.436, 1.257, 1.257)
@@ -37,6 +37,14 @@ LWA4_VELOCITY_LIMITS: tuple[float, ...] = (0.436, 0.436, 0.419, 0.419, 0.436, 1.
 
 LWA4_ACCELERATION_LIMITS: tuple[float, ...] = tuple(round(2.0 * v, 3) for v in LWA4_VELOCITY_LIMITS)
 """Joint acceleration limits [rad/s²]: an assumption (full speed within 0.5 s), no public figure."""
+
+IIWA14_VELOCITY_LIMITS: tuple[float, ...] = (1.4835, 1.4835, 1.7453, 1.3090, 2.2689, 2.3562, 2.3562)
+"""Joint speed limits of the KUKA LBR iiwa 14 R820 [rad/s] (KUKA data sheet: 85, 85, 100, 75, 130, 135,
+135 deg/s). ``robot=iiwa14`` sets them as ``execute.velocity_limits`` (configs/robot/iiwa14.yaml)."""
+
+IIWA14_ACCELERATION_LIMITS: tuple[float, ...] = tuple(round(2.0 * v, 3) for v in IIWA14_VELOCITY_LIMITS)
+"""Joint acceleration limits of the iiwa [rad/s²]: the LWA4's assumption (full speed within 0.5 s);
+KUKA publishes none."""
 
 SDH2_TORQUE_PROXIMAL_NM = 2.1
 """Largest torque of an SDH-2 proximal finger joint [N·m] (assumed from the Schunk product data)."""
