@@ -17,6 +17,12 @@ Run, e.g.::
         --out results/ablation_max_checks
 
 Planning only (``execute=none``) unless the overrides choose ``execute=...``.
+
+Two studies already run (their record folders, e.g. committed results) are compared without
+running anything, on the trials both hold::
+
+    .venv/bin/python scripts/compare_settings.py --a-records results/paper \
+        --b-records results/ablation_pour_hand_goal --out results/ablation_pour_hand_goal
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ import numpy as np
 import pandas as pd
 from check_records import run_records  # scripts/ is on the path when run as a script
 
+from graspbench.errors import GraspbenchError
+from graspbench.experiment.store import read_records
 from graspbench.report.claims import claims, verdict
 from graspbench.report.stats import wilson_interval
 
@@ -39,6 +47,17 @@ def run(name: str, trials: int, workers: int, overrides: list[str], out: Path) -
     t0 = time.perf_counter()
     records = run_records(trials, workers, [f"name=compare_{name}", *overrides], out / name)
     return records, time.perf_counter() - t0
+
+
+TRIAL_KEY = ["task", "variant", "object", "receiver", "trial", "seed"]
+
+
+def common_trials(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The rows of both studies whose trial (task, variant, object, receiver, index, seed) both hold."""
+    ka = a[TRIAL_KEY].fillna({"receiver": ""}).apply(tuple, axis=1)
+    kb = b[TRIAL_KEY].fillna({"receiver": ""}).apply(tuple, axis=1)
+    both = set(ka) & set(kb)
+    return a[ka.isin(both)].reset_index(drop=True), b[kb.isin(both)].reset_index(drop=True)
 
 
 def side_by_side(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, int]:
@@ -84,14 +103,30 @@ def main() -> int:
     ap.add_argument("--trials", type=int, default=50, help="trials per condition (the same keys for A and B)")
     ap.add_argument("--workers", type=int, default=0, help="worker processes (0: all cores)")
     ap.add_argument("--a", nargs="*", default=[], help="overrides of setting A (default: the defaults)")
-    ap.add_argument("--b", nargs="+", required=True, help="overrides of setting B (the candidate)")
+    ap.add_argument("--b", nargs="+", default=[], help="overrides of setting B (the candidate)")
+    ap.add_argument("--a-records", type=Path, help="records of A, already run (then nothing is run)")
+    ap.add_argument("--b-records", type=Path, help="records of B, already run")
     ap.add_argument("--out", type=Path, required=True, help="folder for both runs and comparison.md")
     args = ap.parse_args()
     if args.trials <= 0:
         sys.exit("compare_settings: --trials must be positive")
+    given = (args.a_records is not None) + (args.b_records is not None)
+    if given == 1 or (given == 0 and not args.b):
+        sys.exit("compare_settings: give --b overrides to run, or both --a-records and --b-records")
     args.out.mkdir(parents=True, exist_ok=True)
-    a, wall_a = run("a", args.trials, args.workers, args.a, args.out.resolve())
-    b, wall_b = run("b", args.trials, args.workers, args.b, args.out.resolve())
+    if given:
+        try:
+            a, b = common_trials(read_records(args.a_records), read_records(args.b_records))
+        except GraspbenchError as e:
+            sys.exit(f"compare_settings: {e}")
+        if a.empty:
+            sys.exit("compare_settings: the two record folders share no trial")
+        args.a, args.b = [str(args.a_records)], [str(args.b_records)]
+        args.trials = int(a.groupby(TRIAL_KEY[:4], dropna=False)["trial"].nunique().min())
+        wall_a = wall_b = float("nan")
+    else:
+        a, wall_a = run("a", args.trials, args.workers, args.a, args.out.resolve())
+        b, wall_b = run("b", args.trials, args.workers, args.b, args.out.resolve())
     table, outside = side_by_side(a, b)
     ca, cb = claims(a), claims(b)
     ratio = b["n_checks"].mean() / a["n_checks"].mean()
@@ -99,8 +134,9 @@ def main() -> int:
         f"# Setting comparison: A = {' '.join(args.a) or '(defaults)'}; B = {' '.join(args.b)}",
         "",
         f"{args.trials} trials per condition, the same keys for both; planned success. "
-        f"Wall time A {wall_a:.0f} s, B {wall_b:.0f} s; mean checks per plan A "
-        f"{a['n_checks'].mean():.0f}, B {b['n_checks'].mean():.0f} (B/A {ratio:.2f}).",
+        + (f"Wall time A {wall_a:.0f} s, B {wall_b:.0f} s; " if not given else "Records read, not run; ")
+        + f"mean checks per plan A {a['n_checks'].mean():.0f}, B {b['n_checks'].mean():.0f} "
+        f"(B/A {ratio:.2f}).",
         "",
         markdown(table),
         "",
