@@ -1,0 +1,57 @@
+"""scripts/compare_settings.py on two studies already run: paired on the trials both hold."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from report_data import study
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "compare_settings.py"
+
+
+def _folder(path: Path, n: int, pour_start_rate: float) -> Path:
+    path.mkdir()
+    study(pour_start_rate=pour_start_rate, n=n).to_parquet(path / "records.parquet")
+    return path
+
+
+def test_two_record_folders_are_compared_on_their_common_trials(tmp_path: Path) -> None:
+    a = _folder(tmp_path / "a", 30, 0.9)
+    b = _folder(tmp_path / "b", 20, 0.2)  # fewer trials: only trials 0..19 are compared
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--a-records", str(a), "--b-records", str(b), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    text = (out / "comparison.md").read_text(encoding="utf-8")
+    assert "20 trials per condition" in text and "Records read, not run" in text
+    # The pouring start rate fell from 90 % to 20 %: outside A's interval, and C6 changes its verdict.
+    row = next(line for line in text.splitlines() if "| white_cup | red_cup | start |" in line)
+    assert row.endswith("| NO |")
+    assert "B may not become the default" in text
+
+
+def test_one_record_folder_alone_is_refused_in_one_line(tmp_path: Path) -> None:
+    a = _folder(tmp_path / "a", 5, 0.9)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--a-records", str(a), "--out", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode != 0
+    assert proc.stderr.strip() == "compare_settings: give --b overrides to run, or both --a-records and --b-records"
+    missing = subprocess.run(
+        [sys.executable, str(SCRIPT), "--a-records", str(a), "--b-records", str(tmp_path / "nope"),
+         "--out", str(tmp_path / "out")],  # fmt: skip
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert missing.returncode != 0 and missing.stderr.count("\n") == 1 and "does not exist" in missing.stderr
