@@ -46,10 +46,12 @@ def test_one_record_folder_alone_is_refused_in_one_line(tmp_path: Path) -> None:
         check=False,
     )
     assert proc.returncode != 0
-    assert proc.stderr.strip() == "compare_settings: give --b overrides to run, or both --a-records and --b-records"
+    assert proc.stderr.strip() == (
+        "compare_settings: give --b overrides to run, or both --a-records and --b-records"
+    )
+    nope = str(tmp_path / "nope")
     missing = subprocess.run(
-        [sys.executable, str(SCRIPT), "--a-records", str(a), "--b-records", str(tmp_path / "nope"),
-         "--out", str(tmp_path / "out")],  # fmt: skip
+        [sys.executable, str(SCRIPT), "--a-records", str(a), "--b-records", nope, "--out", str(tmp_path)],
         capture_output=True,
         text=True,
         check=False,
