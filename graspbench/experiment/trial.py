@@ -328,7 +328,8 @@ def rank_instance(
     w.set_object_pose(T_s)
     if not np.any(found):
         return None  # the goal is out of reach for every grasp: not a valid instance
-    kept = dataclasses.replace(instance, goal_options=options) if options.ndim == 3 else instance
+    # The object's own goal options lost those it collides at; hand frames stay as drawn.
+    kept = instance if instance.goal_frame == "hand" else dataclasses.replace(instance, goal_options=options)
     return kept, Ranking(start, goal_index, m_a_goal, b.m_g, t_start, t_goal, T_goal)
 
 

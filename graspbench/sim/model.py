@@ -32,6 +32,7 @@ object and each other (unless ``particle_collisions`` is off: bits (8, 6)), not 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 
 import mujoco
@@ -44,7 +45,7 @@ from graspbench.robot.arm import N_ARM
 from graspbench.sim.config import ExecConfig
 from graspbench.world.catalog import load_object
 from graspbench.world.objects import ObjectModel
-from graspbench.world.scene import ENV_BITS, WorldSpec, build_spec
+from graspbench.world.scene import ENV_BITS, WorldSpec, build_spec, subtree_bodies
 
 ROBOT_BITS = (1, 0)
 OBJECT_BITS = (4, 3)
@@ -540,7 +541,7 @@ def build_physics_model(
     obj = load_object(world.object)
     rec = load_object(world.receiver) if world.receiver else None
 
-    def geoms_of(bodies: set[int]) -> np.ndarray:
+    def geoms_of(bodies: AbstractSet[int]) -> np.ndarray:
         return np.array(
             [
                 g
@@ -551,8 +552,8 @@ def build_physics_model(
         )
 
     robot_root = m.body("base").id
-    robot_bodies = {b for b in range(m.nbody) if _ancestor(m, b, robot_root)}
-    hand_bodies = {b for b in range(m.nbody) if _ancestor(m, b, m.body("palm").id)}
+    robot_bodies = subtree_bodies(m, robot_root)
+    hand_bodies = subtree_bodies(m, m.body("palm").id)
     obj_body = m.body("object").id
     n_part = 0
     while _has_body(m, f"particle{n_part}"):
@@ -605,15 +606,6 @@ def build_physics_model(
 
 def _has_body(m: mujoco.MjModel, name: str) -> bool:
     return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
-
-
-def _ancestor(m: mujoco.MjModel, body: int, root: int) -> bool:
-    """True if ``body`` is ``root`` or below it."""
-    while body > 0:
-        if body == root:
-            return True
-        body = int(m.body_parentid[body])
-    return False
 
 
 # ----------------------------------------------------------------------------- state

@@ -60,7 +60,7 @@ import numpy.typing as npt
 from graspbench import spatial
 from graspbench.errors import ConfigError
 from graspbench.robot.arm import N_ARM
-from graspbench.world.scene import World
+from graspbench.world.scene import World, subtree_bodies
 
 __all__ = ["HAND_ENV_CLEARANCE_M", "SAFETY_GAP_M", "CollisionPrefilter", "PrefilterStats"]
 
@@ -881,7 +881,7 @@ class CollisionPrefilter:
         body = m.geom_bodyid[geoms]
         hand_root = int(m.body_weldid[m.site_bodyid[w.grasp_site_id]])
         self._hand_root = hand_root
-        hand_bodies = {b for b in range(m.nbody) if _under(m, b, hand_root)}
+        hand_bodies = subtree_bodies(m, hand_root)
         self._hand_geom = np.array([int(b) in hand_bodies for b in body], dtype=bool)
         self._env_geom = m.body_dofnum[m.body_weldid[body]] == 0  # on static or mocap bodies
         self._mocap_geom = ch.body_frame[body] < 0
@@ -1468,17 +1468,26 @@ class CollisionPrefilter:
         lim = self._mov_rad[a] + self._mov_rad[b] + thr
         k = np.nonzero((d * d).sum(axis=1) <= lim * lim)[0]
         if k.size:
-            ga, gb = a[k], b[k]
-            deferred.add(
-                rows[k],
-                ca[k],
-                Fa[k] @ self._mov_R[ga],
-                self._mov_par[ga],
-                cb[k],
-                Fb[k] @ self._mov_R[gb],
-                self._mov_par[gb],
-                thr[k],
-            )
+            gb = b[k]
+            self._defer(deferred, rows, k, ca, Fa, a, cb[k], Fb[k] @ self._mov_R[gb], self._mov_par[gb], thr)
+
+    def _defer(
+        self,
+        deferred: _Deferred,
+        rows: np.ndarray,
+        k: np.ndarray,
+        ca: np.ndarray,
+        Fa: np.ndarray,
+        a: np.ndarray,
+        cb: np.ndarray,
+        Rb: np.ndarray,
+        pb: np.ndarray,
+        thr: np.ndarray,
+    ) -> None:
+        """Defer the separating-axis tests of pairs ``k``: moving geoms ``a[k]`` (centres ``ca``,
+        frames ``Fa`` at all pairs) against the other geoms' centres, axes and parameters (at k)."""
+        ga = a[k]
+        deferred.add(rows[k], ca[k], Fa[k] @ self._mov_R[ga], self._mov_par[ga], cb, Rb, pb, thr[k])
 
     def _fixed_pairs(
         self,
@@ -1504,17 +1513,7 @@ class CollisionPrefilter:
             gap = _dist_local(y, self._par[b[s]]) - self._mov_rad[a[s]]
             k = s[gap <= thr[s]]
             if k.size:
-                ga, gb = a[k], b[k]
-                deferred.add(
-                    rows[k],
-                    ca[k],
-                    Fa[k] @ self._mov_R[ga],
-                    self._mov_par[ga],
-                    cb[k],
-                    Rb[k],
-                    self._par[gb],
-                    thr[k],
-                )
+                self._defer(deferred, rows, k, ca, Fa, a, cb[k], Rb[k], self._par[b[k]], thr)
         s = np.nonzero(plane)[0]
         if s.size:  # the half-space under the plane's z axis: the support along its normal is exact
             normal = Rb[s, :, 2]
@@ -1606,15 +1605,6 @@ class CollisionPrefilter:
             n_units=int(self._unit_frame.size),
             n_clusters=int(self._cl_kind.size),
         )
-
-
-def _under(m: mujoco.MjModel, body: int, root: int) -> bool:
-    """True if ``body`` is ``root`` or one of its descendants."""
-    while body > 0:
-        if body == root:
-            return True
-        body = int(m.body_parentid[body])
-    return root == 0
 
 
 def _path(chain: _Chain, f: int, stop: int) -> list[int]:

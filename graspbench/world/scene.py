@@ -47,6 +47,7 @@ __all__ = [
     "World",
     "WorldSpec",
     "build_spec",
+    "subtree_bodies",
 ]
 
 ROBOT_BITS = (1, 1)
@@ -273,13 +274,16 @@ def build_spec(world: WorldSpec) -> mujoco.MjSpec:
     return spec
 
 
-def _in_subtree(m: mujoco.MjModel, body: int, root: int) -> bool:
-    """True if ``body`` is ``root`` or one of its descendants in a compiled model."""
-    while body > 0:
-        if body == root:
-            return True
-        body = int(m.body_parentid[body])
-    return root == 0
+def subtree_bodies(m: mujoco.MjModel, root: int) -> frozenset[int]:
+    """Ids of body ``root`` and of every body under it in a compiled model (all of them for the world, 0).
+
+    MuJoCo numbers a body after its parent, so one pass in id order finds the subtree.
+    """
+    inside = np.zeros(m.nbody, dtype=bool)
+    inside[root] = True
+    for b in range(root + 1, m.nbody):
+        inside[b] = inside[int(m.body_parentid[b])]
+    return frozenset(np.nonzero(inside)[0].tolist())
 
 
 def _subtree_names(body: mujoco.MjsBody) -> set[str]:
@@ -343,7 +347,7 @@ class World:
         self.base_body_id = m.body("base").id
         self.held_body_id = m.body("held").id
         hand_root = int(m.site_bodyid[self.grasp_site_id])
-        self.hand_body_ids = frozenset(b for b in range(m.nbody) if _in_subtree(m, b, hand_root))
+        self.hand_body_ids = subtree_bodies(m, hand_root)
         """Bodies of the hand: the body carrying ``grasp_site`` and everything under it."""
         self.object_mocap = int(m.body_mocapid[m.body("object").id])
         self.fixture_mocap = int(m.body_mocapid[m.body("fixture").id]) if world.fixture != "none" else -1
