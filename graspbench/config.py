@@ -37,10 +37,11 @@ from graspbench.metric import MetricConfig
 from graspbench.planning.config import PlannerConfig
 from graspbench.robot.arm import ARMS
 from graspbench.sim.config import ExecConfig
-from graspbench.tasks.conditions import validate_condition
+from graspbench.tasks.conditions import TASKS_WITH_RECEIVER, validate_condition
 from graspbench.tasks.pick_place import PickPlaceConfig
 from graspbench.tasks.pour import PourConfig
 from graspbench.tasks.sampling import REGION_KEYS, SamplingRegion
+from graspbench.vocabulary import STEP_SEPARATOR, STEPS, VARIANTS, goal_state_of
 from graspbench.world.catalog import load_object
 from graspbench.world.scene import SceneConfig
 
@@ -101,9 +102,10 @@ class ExecutorConf:
 @dataclass
 class StudyConf:
     task: str = MISSING
-    variant: str = MISSING
+    variant: str = ""
     objects: list[str] = MISSING
     receivers: list[str] = field(default_factory=list)
+    steps: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -262,22 +264,62 @@ def _object_dirs(values: Any) -> tuple[str, ...]:
     return tuple(dirs)
 
 
+def _study_variant(st: dict[str, Any], i: int) -> str:
+    """A study's variant: ``variant``, or a multi-step task's ``steps`` joined by ``+``."""
+    task, variant = st["task"], str(st.get("variant") or "")
+    steps = [str(x) for x in st.get("steps") or []]
+    if not steps:
+        if not variant:
+            raise ConfigError(f"studies[{i}] ({task}) names no variant (studies[].variant)")
+        return variant
+    if task != "multi_step":
+        raise ConfigError(f"studies[{i}] ({task}): steps are for task multi_step, got steps {steps}")
+    for step in steps:
+        if step not in STEPS:
+            raise UnknownNameError(f"studies[{i}] step", step, STEPS)
+    joined = STEP_SEPARATOR.join(steps)
+    if joined not in VARIANTS["multi_step"]:
+        raise ConfigError(
+            f"studies[{i}]: steps {steps} are not a multi-step task this planner runs (one pour, then "
+            f"the object put down): {', '.join(VARIANTS['multi_step'])}"
+        )
+    if variant and variant != joined:
+        raise ConfigError(f"studies[{i}]: variant {variant!r} contradicts steps {steps} ({joined!r})")
+    return joined
+
+
 def _conditions(studies: list[dict[str, Any]], object_dirs: tuple[str, ...]) -> None:
     """Check every study and every object and receiver it names (each object file is loaded)."""
     for i, st in enumerate(studies):
-        task, variant = st["task"], st["variant"]
+        task = st["task"]
+        variant = st["variant"] = _study_variant(st, i)
         objects = list(st.get("objects") or [])
         receivers = list(st.get("receivers") or [])
         where = f"studies[{i}] ({task}/{variant})"
         if not objects:
             raise ConfigError(f"{where} lists no object (studies[].objects)")
-        if task == "pour" and not receivers:
-            raise ConfigError(f"{where}: a pour study needs at least one receiver (studies[].receivers)")
-        if task != "pour" and receivers:
+        if task in TASKS_WITH_RECEIVER and not receivers:
+            raise ConfigError(f"{where}: a {task} study needs at least one receiver (studies[].receivers)")
+        if task not in TASKS_WITH_RECEIVER and receivers:
             raise ConfigError(f"{where}: a {task} study takes no receivers, got {receivers}")
         for obj in objects:
             for rec in receivers or [None]:
                 validate_condition(task, variant, obj, rec, object_dirs)
+
+
+def _goal_state_selections(selections: tuple[str, ...], studies: list[dict[str, Any]]) -> None:
+    """Refuse a ``goal_<k>`` selection that a study's task has no k-th goal state for."""
+    for sel in selections:
+        k = goal_state_of(sel)
+        if k is None:
+            continue
+        for i, st in enumerate(studies):
+            n = len(st["variant"].split(STEP_SEPARATOR)) if st["task"] == "multi_step" else 1
+            if k > n:
+                raise ConfigError(
+                    f"selection {sel!r} ranks by the goal state {k}; studies[{i}] "
+                    f"({st['task']}/{st['variant']}) has {n} goal state(s)"
+                )
 
 
 def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
@@ -321,6 +363,7 @@ def study_from_config(cfg: DictConfig | dict[str, Any]) -> Study:
     if not c["studies"]:
         raise ConfigError("the config defines no study (studies: [])")
     _conditions(c["studies"], object_dirs)
+    _goal_state_selections(settings.selections, c["studies"])
     keys = []
     for st in c["studies"]:
         objects = [o for o in st["objects"] if only_object is None or o == only_object]

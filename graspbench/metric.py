@@ -45,7 +45,7 @@ import numpy.typing as npt
 
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.spatial import validate_T
-from graspbench.vocabulary import SELECTIONS
+from graspbench.vocabulary import GOAL_STATE_PREFIX, SELECTIONS, goal_state_of
 
 __all__ = [
     "BOUNDARY_RTOL",
@@ -53,8 +53,10 @@ __all__ = [
     "MetricConfig",
     "RankingFn",
     "averaged_m_a",
+    "averaged_states",
     "candidate_set",
     "feature_scale",
+    "is_selection_rule",
     "m_g",
     "ma_groups",
     "rank_m_ag",
@@ -62,7 +64,9 @@ __all__ = [
     "ranking",
     "register_selection_rule",
     "select",
+    "select_states",
     "selection_rules",
+    "state_ranking",
     "unregister_selection_rule",
 ]
 
@@ -310,43 +314,76 @@ def candidate_set(m_a_start: npt.ArrayLike) -> np.ndarray:
 # -------------------- selection
 
 
-def _rule_start(s: np.ndarray, e: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: object) -> np.ndarray:
-    return rank_m_ag(s, g, mask)
+def averaged_states(m_a_states: npt.ArrayLike, candidates: npt.ArrayLike | None = None) -> np.ndarray:
+    """Summed arm metric over every state of a task: each state's m_a feature-scaled, then added.
+
+    For two states (start, goal) this is :func:`averaged_m_a` (Algorithm 2); a multi-step task
+    adds one feature-scaled term per goal state.
+
+    Args:
+        m_a_states: ``(S, N)`` m_a of every grasp at each state (start first), finite, non-negative.
+        candidates: Bool mask or index array of the candidate set; non-candidates get 0.
+
+    Returns:
+        Values in [0, S], ``(N,)``.
+    """
+    M = np.asarray(m_a_states, dtype=float)
+    if M.ndim != 2 or M.shape[0] < 1:
+        raise ConfigError(f"m_a_states must have shape (S, N) with S >= 1 states, got {M.shape}")
+    rows = [_metric_vector(r, "m_a", non_negative=True) for r in M]
+    idx = _candidate_indices(candidates, M.shape[1])
+    out = np.zeros(M.shape[1])
+    for r in rows:
+        out[idx] += feature_scale(r[idx])
+    return out
 
 
-def _rule_goal(s: np.ndarray, e: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: object) -> np.ndarray:
-    return rank_m_ag(e, g, mask)
+_StateRule = Callable[[np.ndarray, np.ndarray, np.ndarray, "np.random.Generator | None"], np.ndarray]
 
 
-def _rule_avg(s: np.ndarray, e: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: object) -> np.ndarray:
-    return rank_m_ag_average(s, e, g, mask)
+def _rule_start(M: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: object) -> np.ndarray:
+    return rank_m_ag(M[0], g, mask)
 
 
-def _rule_worst(s: np.ndarray, e: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: object) -> np.ndarray:
-    return rank_m_ag_average(s, e, g, mask)[::-1]
+def _rule_goal(M: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: object) -> np.ndarray:
+    return rank_m_ag(M[1], g, mask)
+
+
+def _rule_avg(M: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: object) -> np.ndarray:
+    return rank_m_ag(averaged_states(M, mask), g, mask)
+
+
+def _rule_worst(M: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: object) -> np.ndarray:
+    return _rule_avg(M, g, mask, rng)[::-1]
 
 
 def _rule_random(
-    s: np.ndarray, e: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: np.random.Generator | None
+    M: np.ndarray, g: np.ndarray, mask: np.ndarray, rng: np.random.Generator | None
 ) -> np.ndarray:
     if rng is None:
         raise ConfigError("selection rule 'random' needs an np.random.Generator (rng=None given)")
     return rng.permutation(np.flatnonzero(mask))
 
 
-_BUILT_IN: dict[str, RankingFn] = {
+_BUILT_IN: dict[str, _StateRule] = {
     "start": _rule_start,
     "goal": _rule_goal,
     "avg": _rule_avg,
     "worst": _rule_worst,
     "random": _rule_random,
 }
-_RULES: dict[str, RankingFn] = {name: _BUILT_IN[name] for name in SELECTIONS}  # vocabulary order
+_RULES: dict[str, RankingFn] = {}  # user rules, in registration order
+
+
+def is_selection_rule(name: str) -> bool:
+    """Whether ``name`` is a selection rule: built in, ``goal_<k>`` (k >= 1) or registered."""
+    return name in _BUILT_IN or name in _RULES or goal_state_of(name) is not None
 
 
 def selection_rules() -> tuple[str, ...]:
-    """Names of all selection rules: the built-in ones, then user-registered ones in order."""
-    return tuple(_RULES)
+    """Names of all selection rules: the built-in ones, then user-registered ones in order
+    (``goal_<k>`` rules exist for every k and are not listed)."""
+    return (*SELECTIONS, *_RULES)
 
 
 def register_selection_rule(name: str, fn: RankingFn, overwrite: bool = False) -> None:
@@ -363,7 +400,7 @@ def register_selection_rule(name: str, fn: RankingFn, overwrite: bool = False) -
     """
     if not isinstance(name, str) or not name:
         raise ConfigError(f"selection rule name must be a non-empty string, got {name!r}")
-    if name in SELECTIONS:
+    if name in SELECTIONS or goal_state_of(name) is not None:
         raise ConfigError(f"selection rule {name!r} is built in and cannot be replaced")
     if name in _RULES and not overwrite:
         raise ConfigError(f"selection rule {name!r} is already registered; pass overwrite=True to replace it")
@@ -390,8 +427,11 @@ def ranking(
 ) -> np.ndarray:
     """The full ordering of the candidate set G (``m_a_start > 0``) produced by a selection rule.
 
+    A two-state task's :func:`state_ranking` (start and one goal).
+
     Args:
-        rule: A name from :func:`selection_rules` (built-ins: :data:`~graspbench.vocabulary.SELECTIONS`).
+        rule: A selection rule (:func:`is_selection_rule`; built-ins:
+            :data:`~graspbench.vocabulary.SELECTIONS`).
         m_a_start: Arm metric at the start pose, ``(N,)``.
         m_a_goal: Arm metric at the goal (guess), ``(N,)``; zeros allowed (the grasp ranks low).
         m_g: Grasp metric, ``(N,)`` [m].
@@ -404,19 +444,64 @@ def ranking(
         UnknownNameError: for an unknown rule.
         ConfigError: for invalid inputs, or a rule returning indices outside G.
     """
-    if rule not in _RULES:
-        raise UnknownNameError("selection rule", rule, _RULES)
     s = _metric_vector(m_a_start, "m_a_start", non_negative=True)
     e = _metric_vector(m_a_goal, "m_a_goal", non_negative=True)
+    _same_length(m_a_start=s, m_a_goal=e)
+    return state_ranking(rule, np.stack([s, e]), m_g, rng)
+
+
+def state_ranking(
+    rule: str,
+    m_a_states: npt.ArrayLike,
+    m_g: npt.ArrayLike,
+    rng: np.random.Generator | None = None,
+) -> np.ndarray:
+    """The ordering of the candidate set G (``m_a`` > 0 at the start) by a rule over a task's states.
+
+    Built-in rules: ``start`` (m_ag at the start), ``goal`` / ``goal_<k>`` (m_ag at the first /
+    k-th goal state), ``avg`` (m_ag of the feature-scaled m_a summed over every state:
+    :func:`averaged_states`), ``worst`` (the last of ``avg``'s ordering), ``random`` (uniform over G
+    with ``rng``). A user rule (:func:`register_selection_rule`) sees the start and the first goal.
+
+    Args:
+        rule: A selection rule (:func:`is_selection_rule`).
+        m_a_states: ``(S, N)`` m_a at the start (row 0) and at each goal state (rows 1..S-1), S >= 2.
+        m_g: Grasp metric, ``(N,)`` [m].
+        rng: Random generator, required by ``'random'``.
+
+    Returns:
+        Grasp indices within G, best first (empty if G is empty).
+
+    Raises:
+        UnknownNameError: for an unknown rule.
+        ConfigError: for invalid inputs, a ``goal_<k>`` beyond the task's goal states, or a rule
+            returning indices outside G.
+    """
+    if not is_selection_rule(rule):
+        raise UnknownNameError("selection rule", rule, [*selection_rules(), f"{GOAL_STATE_PREFIX}<k>"])
+    M = np.asarray(m_a_states, dtype=float)
+    if M.ndim != 2 or M.shape[0] < 2:
+        raise ConfigError(f"m_a_states must have shape (S, N) with a start and >= 1 goal, got {M.shape}")
+    rows = np.stack([_metric_vector(r, "m_a", non_negative=True) for r in M])
     g = _metric_vector(m_g, "m_g", non_negative=False)
-    _same_length(m_a_start=s, m_a_goal=e, m_g=g)
-    mask = s > 0
+    _same_length(m_a_start=rows[0], m_g=g)
+    mask = rows[0] > 0
     if not mask.any():
         return np.zeros(0, dtype=int)
-    order = np.asarray(_RULES[rule](s, e, g, mask.copy(), rng))
+    k = goal_state_of(rule)
+    if k is not None:
+        if k >= rows.shape[0]:
+            raise ConfigError(
+                f"selection rule {rule!r} needs {k} goal states; this task has {rows.shape[0] - 1}"
+            )
+        order = rank_m_ag(rows[k], g, mask)
+    elif rule in _BUILT_IN:
+        order = np.asarray(_BUILT_IN[rule](rows, g, mask.copy(), rng))
+    else:
+        order = np.asarray(_RULES[rule](rows[0], rows[1], g, mask.copy(), rng))
     if order.ndim != 1 or order.size == 0 or not np.issubdtype(order.dtype, np.integer):
         raise ConfigError(f"selection rule {rule!r} must return a non-empty 1-D integer index array")
-    if order.min() < 0 or order.max() >= len(s) or not mask[order].all():
+    if order.min() < 0 or order.max() >= len(g) or not mask[order].all():
         raise ConfigError(f"selection rule {rule!r} returned indices outside the candidate set G")
     return order.astype(int)
 
@@ -438,4 +523,12 @@ def select(
         The chosen grasp index, or None if G is empty.
     """
     order = ranking(rule, m_a_start, m_a_goal, m_g, rng)
+    return int(order[0]) if order.size else None
+
+
+def select_states(
+    rule: str, m_a_states: npt.ArrayLike, m_g: npt.ArrayLike, rng: np.random.Generator | None = None
+) -> int | None:
+    """The grasp a rule picks over a task's states (:func:`state_ranking`), ``None`` if G is empty."""
+    order = state_ranking(rule, m_a_states, m_g, rng)
     return int(order[0]) if order.size else None

@@ -11,35 +11,60 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 
-TASKS: tuple[str, ...] = ("pick_place", "pour")
-"""Two-step tasks: pick-and-place and pouring."""
+TASKS: tuple[str, ...] = ("pick_place", "pour", "multi_step")
+"""Tasks: the two-step pick-and-place and pouring, and multi-step tasks (a list of goal steps)."""
+
+PLACE_STEPS: tuple[str, ...] = ("on_table", "on_box", "in_box")
+"""Goal steps that put the object down: on the table, on a box, in an open box."""
+
+STEPS: tuple[str, ...] = ("pour", *PLACE_STEPS)
+"""Goal steps a multi-step task is composed of: pour into the receiver, or put the object down."""
+
+STEP_SEPARATOR = "+"
+"""Joins the steps of a multi-step task into its variant name (``pour+on_table``)."""
 
 VARIANTS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
     {
-        "pick_place": ("on_table", "on_box", "in_box"),
+        "pick_place": PLACE_STEPS,
         "pour": ("pour",),
+        "multi_step": tuple(f"pour{STEP_SEPARATOR}{p}" for p in PLACE_STEPS),
     }
 )
-"""Variants of each task (the goal's kind: on the table, on a box, in an open box; pouring)."""
+"""Variants of each task (the goal's kind: on the table, on a box, in an open box; pouring; a
+multi-step task's steps joined by :data:`STEP_SEPARATOR`: pour, then put the object down)."""
 
 ALL_VARIANTS: tuple[str, ...] = tuple(v for t in TASKS for v in VARIANTS[t])
 """Every variant, in table order."""
 
 SELECTIONS: tuple[str, ...] = ("start", "goal", "avg", "worst", "random")
 """Built-in grasp selection rules, in table order: m_ag at the start, at the goal guess, averaged
-(the paper's three), the grasp the averaged m_ag ranks last, and a uniform pick among the feasible."""
+(the paper's three), the grasp the averaged m_ag ranks last, and a uniform pick among the feasible.
+In a multi-step task ``goal`` is the first goal state and ``avg`` averages over every state."""
+
+GOAL_STATE_PREFIX = "goal_"
+"""``goal_<k>`` (k = 1, 2, ...) ranks by m_ag at the k-th goal state of a task (``goal_1`` is ``goal``)."""
+
+
+def goal_state_of(selection: str) -> int | None:
+    """k of a ``goal_<k>`` selection (k >= 1), else ``None``."""
+    head, _, k = selection.partition(GOAL_STATE_PREFIX)
+    if head or not k.isdigit() or k.startswith("0"):
+        return None
+    return int(k)
+
 
 PAPER_SELECTIONS: tuple[str, ...] = ("goal", "start", "avg")
 """The selections of the paper's tables, in the paper's column order."""
 
 GOAL_AWARE_SELECTIONS: frozenset[str] = frozenset({"goal", "avg", "worst"})
-"""Selections whose ranking needs the goal guesses (their ranking time includes them)."""
+"""Selections whose ranking needs the goal guesses (their ranking time includes them; so do
+``goal_<k>`` selections)."""
 
 ROLES: tuple[str, ...] = ("pick_place", "poured", "receiver")
 """Roles an object can take (an object YAML's ``roles``): picked and placed, poured, receiving."""
 
 ROLE_OF_TASK_OBJECT: MappingProxyType[str, str] = MappingProxyType(
-    {"pick_place": "pick_place", "pour": "poured"}
+    {"pick_place": "pick_place", "pour": "poured", "multi_step": "poured"}
 )
 """The role the manipulated object of a task must have."""
 
@@ -79,13 +104,23 @@ dense re-validation refused."""
 
 
 RECORD_SCHEMA: tuple[Column, ...] = (
-    Column("task", "str", "", "task name (pick_place | pour)"),
-    Column("variant", "str", "", "task variant (on_table | on_box | in_box | pour)"),
+    Column("task", "str", "", "task name (pick_place | pour | multi_step)"),
+    Column(
+        "variant",
+        "str",
+        "",
+        "task variant (on_table | on_box | in_box | pour; a multi-step task's steps joined by +)",
+    ),
     Column("object", "str", "", "manipulated object"),
     Column("receiver", "str", "", "receiving object (pouring); missing otherwise"),
     Column("trial", "int", "", "trial index within the study"),
     Column("seed", "int", "", "study seed"),
-    Column("selection", "str", "", "grasp selection rule (start | goal | avg | worst | random | user rule)"),
+    Column(
+        "selection",
+        "str",
+        "",
+        "grasp selection rule (start | goal | goal_<k> | avg | worst | random | user rule)",
+    ),
     Column("grasp_id", "Int64", "", "index of the selected grasp among the candidates; missing when none"),
     Column(
         "plan_success", "bool", "", "planned success: the selected grasp gave a valid plan of every segment"
@@ -102,7 +137,13 @@ RECORD_SCHEMA: tuple[Column, ...] = (
         "rank_time_s", "float", "s", "wall time ranking the grasps (m_a at start, goal guesses if needed)"
     ),
     Column("m_a_start", "Int64", "count", "m_a of the selected grasp at the start pose"),
-    Column("m_a_goal", "Int64", "count", "m_a of the selected grasp at its goal guess"),
+    Column("m_a_goal", "Int64", "count", "m_a of the selected grasp at its (first) goal guess"),
+    Column(
+        "m_a_goals",
+        "str",
+        "json",
+        "JSON list: m_a of the selected grasp at its guess of every goal state, in step order",
+    ),
     Column("n_grasps", "Int64", "count", "candidate grasps of the object"),
     Column("n_feasible", "Int64", "count", "candidates with m_a > 0 at the start (the set G)"),
     Column(
@@ -197,7 +238,7 @@ TIME_COLUMNS: tuple[str, ...] = ("plan_time_s", "rank_time_s", "segment_times_s"
 EXEC_COLUMNS: tuple[str, ...] = RECORD_COLUMNS[RECORD_COLUMNS.index("exec_success") :]
 """Columns of the executed verdict: filled with ``execute=physics``, missing with ``execute=none``."""
 
-LATER_COLUMNS: tuple[str, ...] = ("ompl_runs",)
+LATER_COLUMNS: tuple[str, ...] = ("ompl_runs", "m_a_goals")
 """Columns added after records were first committed: records written before lack them (read as
 missing)."""
 
@@ -224,11 +265,14 @@ SEGMENTS: tuple[str, ...] = (
     "tilt",
     "untilt",
     "return",
+    "carry",
 )
-"""Segments of a planned task, in execution order (pick-and-place uses place/retreat, pouring
-tilt/untilt; ``return`` goes home)."""
+"""Segments of a planned task (pick-and-place uses place/retreat, pouring tilt/untilt; a
+multi-step task carries the poured object on to the place (``carry``), then place/retreat;
+``return`` goes home). Their positions are stable enum values of the OMPL log: new names are
+appended."""
 
-PLANNED_SEGMENTS: tuple[str, ...] = ("reach", "transport", "return")
+PLANNED_SEGMENTS: tuple[str, ...] = ("reach", "transport", "carry", "return")
 """Segments planned by OMPL when the straight joint-space line between their ends is not free."""
 
 

@@ -257,7 +257,8 @@ def test_invalid_inputs_raise_one_line_errors() -> None:
         metric.rank_m_ag([1.0, 2.0], [0.0, 0.0], [0, 2])
     with pytest.raises(ConfigError, match="duplicates"):
         metric.rank_m_ag([1.0, 2.0], [0.0, 0.0], [1, 1])
-    with pytest.raises(UnknownNameError, match="valid selection rules are: avg, goal, random, start, worst"):
+    valid = "valid selection rules are: avg, goal, goal_<k>, random, start, worst"
+    with pytest.raises(UnknownNameError, match=valid):
         metric.select("best", [1.0], [1.0], [0.0])
     try:
         metric.rank_m_ag([1.0, -1.0], [0.0, 0.0])

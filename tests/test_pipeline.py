@@ -242,7 +242,7 @@ def test_no_grasp_configuration_is_no_ik_start(easy) -> None:  # type: ignore[no
 def test_unknown_task_is_refused(easy) -> None:  # type: ignore[no-untyped-def]
     _, b, T_s, T_g, g, start = easy
     n0 = b.checker.n_checks
-    with pytest.raises(ConfigError, match="pick_place or pour"):
+    with pytest.raises(ConfigError, match="task must be one of pick_place, pour, multi_step"):
         _plan(b, "fly", T_s, T_g, g, start.solutions(g))
     assert b.checker.n_checks == n0  # refused before any work
 

@@ -64,8 +64,8 @@ class StudySettings:
 
     def __post_init__(self) -> None:
         for s in self.selections:
-            if s not in metric.selection_rules():
-                raise UnknownNameError("selection", s, metric.selection_rules())
+            if not metric.is_selection_rule(s):
+                raise UnknownNameError("selection", s, [*metric.selection_rules(), "goal_<k>"])
         if not self.selections:
             raise ConfigError("at least one selection rule is needed")
         if self.execute is not None and not isinstance(self.execute, ExecConfig):

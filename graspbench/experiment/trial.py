@@ -39,7 +39,8 @@ from graspbench.robot.ik_srs import psi_grid
 from graspbench.sim.config import ExecConfig
 from graspbench.sim.execute import Execution, execute
 from graspbench.sim.model import PhysicsModel, build_physics_model
-from graspbench.tasks.conditions import validate_condition
+from graspbench.tasks.conditions import TASKS_WITH_RECEIVER, validate_condition
+from graspbench.tasks.multi_step import fixture_of_steps, sample_multi_step, steps_of
 from graspbench.tasks.pick_place import FIXTURE_OF_VARIANT, sample_pick_place
 from graspbench.tasks.pour import PourGeometry, hand_goal_object_poses, sample_pour
 from graspbench.tasks.sampling import SamplingRegion, TaskInstance
@@ -58,6 +59,7 @@ from graspbench.world.scene import World, WorldSpec
 
 __all__ = [
     "Bench",
+    "GoalGuess",
     "PlanState",
     "Ranking",
     "SelectionResult",
@@ -148,7 +150,11 @@ _BENCHES: dict[tuple[Any, ...], Bench] = {}
 
 
 def _fixture(key: TrialKey) -> str:
-    return FIXTURE_OF_VARIANT[key.variant] if key.task == "pick_place" else "none"
+    if key.task == "pick_place":
+        return FIXTURE_OF_VARIANT[key.variant]
+    if key.task == "multi_step":
+        return fixture_of_steps(steps_of(key.variant))
+    return "none"
 
 
 def _object_source(name: str, object_dirs: tuple[str, ...]) -> str:
@@ -177,7 +183,7 @@ def bench(settings: StudySettings, key: TrialKey) -> Bench:
         _ARMS[settings.robot] = load_arm(settings.robot)
     arm = _ARMS[settings.robot]
     fixture = _fixture(key)
-    receiver = key.receiver if key.task == "pour" else None
+    receiver = key.receiver if key.task in TASKS_WITH_RECEIVER else None
     ck = (
         settings.robot,
         key.object,
@@ -202,7 +208,7 @@ def bench(settings: StudySettings, key: TrialKey) -> Bench:
         )
         checker = CollisionChecker(world, cache=True, prefilter=CollisionPrefilter(world).provably_free)
         gcfg = settings.grasps
-        if key.task == "pour":  # a hand over the opening cannot pour
+        if key.task in TASKS_WITH_RECEIVER:  # a hand over the opening cannot pour
             gcfg = dataclasses.replace(gcfg, top_grasps=False)
         grasps = generate_grasps(world.object_model, gcfg, hand_check=world)
         if not grasps:
@@ -229,12 +235,38 @@ def sample_task(
             rng, settings.pick_place, key.variant, settings.scene, w.object_model.radius, w.shoulder_point
         )
     if w.receiver_model is None:
-        raise ConfigError(f"pour trial {key} has no receiver")
+        raise ConfigError(f"{key.task} trial {key} has no receiver")
+    if key.task == "multi_step":
+        return sample_multi_step(
+            rng,
+            settings.pour,
+            settings.pick_place,
+            steps_of(key.variant),
+            settings.scene,
+            w.object_model,
+            w.receiver_model,
+            w.shoulder_point,
+        )
     return sample_pour(rng, settings.pour, settings.scene, w.object_model, w.receiver_model, w.shoulder_point)
 
 
 def _region(settings: StudySettings, task: str) -> SamplingRegion:
     return settings.pick_place.region if task == "pick_place" else settings.pour.region
+
+
+@dataclass(frozen=True, eq=False)
+class GoalGuess:
+    """Every grasp's guess of one further goal state of a multi-step task.
+
+    Attributes:
+        index: (G,) index of each grasp's guess in the state's options (-1: none).
+        m_a: (G,) m_a at each grasp's guess (0: none).
+        T_world: (G, 4, 4) object pose at each grasp's guess (NaN: none).
+    """
+
+    index: np.ndarray
+    m_a: np.ndarray
+    T_world: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -248,8 +280,9 @@ class Ranking:
         m_a_goal: (G,) m_a at each grasp's goal guess (0: none).
         m_g: (G,) grasp metric [m].
         time_start_s: Wall time of m_a at the start [s].
-        time_goal_s: Wall time of the goal guesses [s].
+        time_goal_s: Wall time of the goal guesses [s] (of every goal state).
         T_world_goal: (G, 4, 4) object pose at each grasp's goal guess (NaN: none).
+        later: The guesses of each further goal state of a multi-step task, in step order.
     """
 
     start: ArmMetric
@@ -259,11 +292,29 @@ class Ranking:
     time_start_s: float
     time_goal_s: float
     T_world_goal: np.ndarray
+    later: tuple[GoalGuess, ...] = ()
 
     def goal_pose(self, grasp_id: int) -> np.ndarray | None:
-        """(4, 4) object pose at a grasp's goal guess, ``None`` if it has none."""
+        """(4, 4) object pose at a grasp's (first) goal guess, ``None`` if it has none."""
         g = int(grasp_id)
         return None if self.goal_index[g] < 0 else self.T_world_goal[g]
+
+    def goal_poses(self, grasp_id: int) -> tuple[np.ndarray, ...] | None:
+        """(4, 4) object poses at a grasp's guess of every goal state, ``None`` if one is missing."""
+        g = int(grasp_id)
+        first = self.goal_pose(g)
+        if first is None or any(x.index[g] < 0 for x in self.later):
+            return None
+        return (first, *(x.T_world[g] for x in self.later))
+
+    @property
+    def m_a_states(self) -> np.ndarray:
+        """(S, G) m_a at the start and at every goal state's guess."""
+        return np.stack([self.start.m_a, self.m_a_goal, *(x.m_a for x in self.later)])
+
+    def m_a_goals(self, grasp_id: int) -> list[int]:
+        """m_a of a grasp at its guess of every goal state, in step order."""
+        return [int(v) for v in self.m_a_states[1:, int(grasp_id)]]
 
     @property
     def m_a_start(self) -> np.ndarray:
@@ -324,13 +375,31 @@ def rank_instance(
     T_goal = np.full((n, 4, 4), np.nan)
     found = idx >= 0
     T_goal[gi[found]] = options[idx[found]] if options.ndim == 3 else options[found, idx[found]]
+    later: list[GoalGuess] = []
+    later_options: list[np.ndarray] = []
+    for opts in instance.later_goal_options:  # the further goal states of a multi-step task
+        opts = opts[[not w.object_collides(T) for T in opts]]
+        if opts.shape[0] == 0:
+            return None
+        guess = GoalGuess(np.full(n, -1, dtype=int), np.zeros(n, dtype=int), np.full((n, 4, 4), np.nan))
+        with b.checker.labelled("goal guesses"), b.checker.prefiltering():
+            k_idx, k_mg = first_feasible_pose(
+                b.arm, b.checker, opts, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist
+            )
+        guess.index[gi], guess.m_a[gi] = k_idx, k_mg
+        guess.T_world[gi[k_idx >= 0]] = opts[k_idx[k_idx >= 0]]
+        found &= k_idx >= 0
+        later.append(guess)
+        later_options.append(opts)
     t_goal = time.perf_counter() - t0
     w.set_object_pose(T_s)
     if not np.any(found):
-        return None  # the goal is out of reach for every grasp: not a valid instance
+        return None  # no grasp reaches every goal state: not a valid instance
     # The object's own goal options lost those it collides at; hand frames stay as drawn.
     kept = instance if instance.goal_frame == "hand" else dataclasses.replace(instance, goal_options=options)
-    return kept, Ranking(start, goal_index, m_a_goal, b.m_g, t_start, t_goal, T_goal)
+    if later:
+        kept = dataclasses.replace(kept, later_goal_options=tuple(later_options))
+    return kept, Ranking(start, goal_index, m_a_goal, b.m_g, t_start, t_goal, T_goal, tuple(later))
 
 
 def _hand_goal_options(
@@ -391,11 +460,15 @@ class PlanState:
 
     Attributes:
         T_world_start: (4, 4) object pose at the start (before the grasp is closed).
-        T_world_goal: (4, 4) object pose at the goal guess (placed or pouring), ``None`` if none.
+        T_world_goal: (4, 4) object pose at the (first) goal guess (placed or pouring), ``None``
+            if the grasp has no guess of some goal state.
         T_world_fixture: (4, 4) pose of the fixture box, ``None`` if absent.
         T_world_receiver: (4, 4) pose of the receiver, ``None`` if absent.
         T_object_hand: (4, 4) the grasp: hand pose in the object frame.
         preshape: (n_hand,) finger preshape of the grasp [rad].
+        later_goals: (4, 4) object poses at the guesses of the further goal states of a
+            multi-step task, in step order (empty for a two-step task).
+        steps: The goal steps of a multi-step task (empty for a two-step task).
     """
 
     T_world_start: np.ndarray
@@ -404,13 +477,20 @@ class PlanState:
     T_world_receiver: np.ndarray | None
     T_object_hand: np.ndarray
     preshape: np.ndarray
+    later_goals: tuple[np.ndarray, ...] = ()
+    steps: tuple[str, ...] = ()
+
+    @property
+    def T_world_final(self) -> np.ndarray | None:
+        """(4, 4) object pose at the last goal state (where it is left), ``None`` without goals."""
+        return self.later_goals[-1] if self.later_goals else self.T_world_goal
 
     def apply(self, world: World, outcome: Outcome, segment: int) -> None:
         """Put ``world`` in the state segment ``segment`` of ``outcome`` was checked in.
 
         Fixture and receiver at their poses, the hand at the grasp's preshape, and the object held
         at the grasp during a held segment, else standing at the start (before the first held
-        segment) or at the goal (after it).
+        segment) or at the last goal (after it: :attr:`T_world_final`).
         """
         world.set_fixture_pose(self.T_world_fixture)
         world.set_receiver_pose(self.T_world_receiver)
@@ -421,10 +501,11 @@ class PlanState:
             world.attach(self.T_object_hand)
             return
         first_held = next((i for i, s in enumerate(segs) if s.held), len(segs))
-        if segment < first_held or self.T_world_goal is None:
+        final = self.T_world_final
+        if segment < first_held or final is None:
             world.set_object_pose(self.T_world_start)
         else:
-            world.set_object_pose(self.T_world_goal)
+            world.set_object_pose(final)
 
 
 def plan_grasp(
@@ -436,13 +517,16 @@ def plan_grasp(
         The outcome (segments with joint paths and held flags) and the world state it was checked in.
     """
     g = int(grasp_id)
+    goals = ranking.goal_poses(g)
     state = PlanState(
         T_world_start=instance.T_world_start,
-        T_world_goal=ranking.goal_pose(g),
+        T_world_goal=None if goals is None else goals[0],
         T_world_fixture=instance.T_world_fixture,
         T_world_receiver=instance.T_world_receiver,
         T_object_hand=b.T_object_hand[g],
         preshape=b.preshapes[g],
+        later_goals=() if goals is None else goals[1:],
+        steps=instance.steps,
     )
     b.world.set_fixture_pose(state.T_world_fixture)
     b.world.set_receiver_pose(state.T_world_receiver)
@@ -455,6 +539,8 @@ def plan_grasp(
             state.preshape,
             ranking.start.solutions(g),
             seed=plan_seed(key, g),
+            later_goals=state.later_goals,
+            steps=state.steps,
         )
     return outcome, state
 
@@ -493,7 +579,7 @@ def execute_plan(
 
     Args:
         pm: The physics scene of the trial's world (:func:`physics_model`).
-        task: ``pick_place`` or ``pour``.
+        task: ``pick_place``, ``pour`` or ``multi_step``.
         outcome: A successful plan (its segments are executed in order).
         state: The world the plan was checked in: object start and goal, fixture, receiver, grasp.
         cfg: Thresholds and timing (default: those ``pm`` was built with).
@@ -511,7 +597,7 @@ def execute_plan(
         outcome.segments,
         task,
         state.T_world_start,
-        state.T_world_goal,
+        state.T_world_final,
         state.T_object_hand,
         state.preshape,
         cfg,
@@ -584,7 +670,7 @@ class TrialResult:
 
 
 def _uses_goal(selection: str) -> bool:
-    """Whether a rule's ranking needs the goal guesses (user rules are assumed to)."""
+    """Whether a rule's ranking needs the goal guesses (``goal_<k>`` and user rules do)."""
     return selection in GOAL_AWARE_SELECTIONS or selection not in SELECTIONS
 
 
@@ -609,7 +695,7 @@ def trial_result(settings: StudySettings, key: TrialKey) -> TrialResult:
     results = []
     for sel in settings.selections:
         t0 = time.perf_counter()
-        g = metric.select(sel, ranking.m_a_start, ranking.m_a_goal, ranking.m_g, rng=rng)
+        g = metric.select_states(sel, ranking.m_a_states, ranking.m_g, rng=rng)
         rank_time = (
             ranking.time_start_s
             + (ranking.time_goal_s if _uses_goal(sel) else 0.0)
@@ -642,6 +728,7 @@ _EMPTY_ROW: dict[str, Any] = {
     "rank_time_s": 0.0,
     "m_a_start": 0,
     "m_a_goal": 0,
+    "m_a_goals": "[]",
     "n_grasps": 0,
     "n_feasible": 0,
     "n_checks": 0,
@@ -716,6 +803,7 @@ def rows_of(result: TrialResult) -> list[dict[str, Any]]:
                 plan_time_s=float(out.plan_time_s),
                 m_a_start=int(ranking.m_a_start[g]),
                 m_a_goal=int(ranking.m_a_goal[g]),
+                m_a_goals=json.dumps(ranking.m_a_goals(g)),
                 n_checks=int(out.n_checks),
                 segment_times_s=json.dumps(
                     {k: round(v, 6) for k, v in out.segment_times_s.items()}, sort_keys=True

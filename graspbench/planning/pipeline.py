@@ -1,10 +1,12 @@
-"""A whole two-step task planned for one grasp: segments, goal configurations, outcome.
+"""A whole task planned for one grasp: segments, goal configurations, outcome.
 
 Pick-and-place: home → pre-grasp (OMPL) → approach (straight) → close → lift (straight, held) →
 transport (OMPL, held) → pre-place → place (straight, held) → release → retreat (straight) →
 home (OMPL). Pouring: home → pre-grasp → approach → close → lift → transport to the pre-pour
 pose (OMPL, held, the poured object upright) → tilt into the pouring pose (straight, held) →
-untilt (the tilt backwards) → home (OMPL, held).
+untilt (the tilt backwards) → home (OMPL, held). Multi-step (pour, then put down): the pouring
+task up to the untilt → carry (OMPL, held, the emptied object free to tip) → pre-place → place →
+release → retreat → home, as pick-and-place from the untilted configuration on.
 
 "Straight" segments are straight in Cartesian space (:mod:`~graspbench.planning.cartesian`): the
 grasp-site pose is interpolated along the line (the tilt: turned about the poured object's lip,
@@ -31,7 +33,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,7 +49,7 @@ from graspbench.robot.arm import Arm, IkBatch
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.robot.motion_bound import MotionBound
 from graspbench.tasks.pour import PourGeometry, tilt_path
-from graspbench.vocabulary import SEGMENTS, TASKS, failure_reason
+from graspbench.vocabulary import PLACE_STEPS, SEGMENTS, TASKS, failure_reason
 from graspbench.world.collision import CollisionChecker
 
 __all__ = ["Outcome", "PlannerConfig", "Segment", "TaskPlanner", "hand_path_length", "home_configuration"]
@@ -483,21 +485,42 @@ class TaskPlanner:
         preshape: npt.ArrayLike,
         q_grasp_candidates: npt.ArrayLike,
         seed: int,
+        later_goals: Sequence[npt.ArrayLike] = (),
+        steps: Sequence[str] = (),
     ) -> Outcome:
         """Plan a whole task for one grasp.
 
         Args:
-            task: ``pick_place`` or ``pour``.
+            task: ``pick_place``, ``pour`` or ``multi_step``.
             T_world_start: Object pose at the start.
-            T_world_goal: Object pose at the goal (placed or pouring pose); ``None`` when the grasp
-                has no feasible goal guess (the outcome is then ``no_goal_guess``).
+            T_world_goal: Object pose at the (first) goal (placed or pouring pose); ``None`` when
+                the grasp has no feasible guess of some goal state (the outcome is then
+                ``no_goal_guess``).
             T_object_hand: The grasp.
             preshape: Finger preshape of the grasp.
             q_grasp_candidates: (k, 7) collision-free IK solutions at the grasp (from m_a).
             seed: Seed of the OMPL segments.
+            later_goals: Object poses at the further goal states of a multi-step task.
+            steps: The goal steps of a multi-step task: ``("pour", <place>)`` (the pour at
+                ``T_world_goal``, then the object put down at ``later_goals[0]``; without a
+                ``T_world_goal``, ``later_goals`` may be empty).
+
+        Raises:
+            ConfigError: for an unknown task, or steps and goals a multi-step plan cannot run.
         """
         if task not in TASKS:
-            raise ConfigError(f"task must be {' or '.join(TASKS)}, got {task!r}")
+            raise ConfigError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
+        if task == "multi_step" and (
+            len(steps) != 2
+            or steps[0] != "pour"
+            or steps[1] not in PLACE_STEPS
+            or (T_world_goal is not None and len(later_goals) != 1)
+        ):
+            raise ConfigError(
+                f"a multi-step plan pours, then puts the object down (steps pour, then one of "
+                f"{', '.join(PLACE_STEPS)}, with one further goal), got steps {list(steps)} and "
+                f"{len(later_goals)} further goal(s)"
+            )
         t0 = time.perf_counter()
         times: dict[str, float] = {}
         segments: list[Segment] = []
@@ -551,7 +574,7 @@ class TaskPlanner:
             add("reach", reach, False, planned)
             add("approach", approach, False, False)
             # --- close and lift.
-            self.hold(T_oh, upright=task == "pour")
+            self.hold(T_oh, upright=task in ("pour", "multi_step"))
             lift_path = self._line("lift", q_g, T_grasp, [up @ T_grasp for up in ups])
             if lift_path is None:
                 raise _Fail("no_ik_lift")
@@ -559,8 +582,12 @@ class TaskPlanner:
             add("lift", lift_path, True, False)
             if task == "pick_place":
                 self._place(T_g, T_oh, q_lift, ups, backs, seed, add, lap)
-            else:
+            elif task == "pour":
                 self._pour(T_g, T_oh, q_lift, seed, add, lap)
+            else:  # pour, then carry the emptied object on and put it down
+                q_poured = self._pour(T_g, T_oh, q_lift, seed, add, lap, last=False)
+                T_place = np.asarray(later_goals[0], dtype=float)
+                self._place(T_place, T_oh, q_poured, ups, backs, seed + 2, add, lap, link="carry")
         except _Fail as f:
             self.hold(None)
             return Outcome(
@@ -595,7 +622,13 @@ class TaskPlanner:
         seed: int,
         add: Callable[[str, np.ndarray, bool, bool], None],
         lap: Callable[[str], float],
+        link: str = "transport",
     ) -> None:
+        """Carry the held object from ``q_lift`` to above ``T_g``, lower it, release, retreat, go home.
+
+        ``link`` names the planned segment to the pre-place configuration (``transport`` from the
+        lift, ``carry`` after a pour); OMPL seeds ``seed + 1`` (it) and ``seed + 2`` (home).
+        """
         w = self.world
         T_place = T_g @ T_oh
         chosen: tuple[np.ndarray, np.ndarray] | None = None
@@ -619,8 +652,8 @@ class TaskPlanner:
         lower, retreat = chosen
         q_pp = lower[0]
         lap("choose_goal")
-        transport, planned = self._link("transport", q_lift, q_pp, seed + 1)
-        add("transport", transport, True, planned)
+        transport, planned = self._link(link, q_lift, q_pp, seed + 1)
+        add(link, transport, True, planned)
         add("place", lower, True, False)
         self.hold(None)
         w.set_object_pose(T_g)
@@ -637,7 +670,14 @@ class TaskPlanner:
         seed: int,
         add: Callable[[str, np.ndarray, bool, bool], None],
         lap: Callable[[str], float],
-    ) -> None:
+        last: bool = True,
+    ) -> np.ndarray:
+        """Carry the held object upright above the receiver, tilt it into ``T_g`` and back, go home.
+
+        ``last``: the pour ends the task (the way home follows); else the plan goes on from the
+        configuration the untilt ends in, which is returned. OMPL seeds ``seed + 1`` (transport)
+        and ``seed + 2`` (home).
+        """
         w = self.world
         if w.receiver_model is None:
             raise ConfigError("a pour needs a world with a receiver")
@@ -676,11 +716,12 @@ class TaskPlanner:
         self.hold(T_oh)
         add("tilt", tilt, True, False)
         add("untilt", tilt[::-1].copy(), True, False)
-        if self.cfg.return_home:
+        if last and self.cfg.return_home:
             # The content is poured: the way home is free to tip the empty container (at home the
             # hand points down, so a side-grasped object lies on its side there).
             home, planned = self._link("return", tilt[0], self.q_home, seed + 2)
             add("return", home, True, planned)
+        return tilt[0]
 
 
 _STAGES = ("no_ik_goal", "no_ik_preplace", "no_ik_retreat")

@@ -3,7 +3,8 @@
 Phases, in order (pouring has no release: its plan carries the object home):
 
 ``approach`` (reach + approach segments) → ``close`` → ``lift`` → ``transport`` → ``place`` or
-``pour`` → ``open`` → ``retreat`` → ``home``.
+``pour`` → ``open`` → ``retreat`` → ``home``. A multi-step task (pour, then put down) runs
+``pour`` → ``carry`` → ``place`` and is judged on both: the content poured and the object placed.
 
 The arm tracks each segment's joint path, timed under the joint velocity and acceleration limits
 (:mod:`graspbench.sim.timing`), with its position servos and gravity compensation: every control
@@ -48,11 +49,13 @@ PHASES: tuple[str, ...] = (
     "transport",
     "place",
     "pour",
+    "carry",
     "open",
     "retreat",
     "home",
 )
-"""Phases of an execution, in order (a task uses ``place`` or ``pour``)."""
+"""Phases of an execution, in order (a task uses ``place`` or ``pour``; a multi-step task pours,
+carries the emptied object on and places it: ``pour`` → ``carry`` → ``place``)."""
 
 PHASE_OF_SEGMENT: dict[str, str] = {
     "reach": "approach",
@@ -62,14 +65,18 @@ PHASE_OF_SEGMENT: dict[str, str] = {
     "place": "place",
     "tilt": "pour",
     "untilt": "pour",
+    "carry": "carry",
     "retreat": "retreat",
     "return": "home",
 }
 """Phase of each planned segment name (pipeline segment names)."""
 
-_SLIP_PHASES = ("lift", "transport", "pour")  # held phases where the grasp's drift is judged
+_SLIP_PHASES = ("lift", "transport", "pour", "carry")  # held phases where the grasp's drift is judged
 _DROP_PHASES = (*_SLIP_PHASES, "home")  # held phases where the object must not leave the hand
 _SETTLE_S = 0.3  # rest of the scene before the arm moves [s]
+_TASKS = ("pick_place", "pour", "multi_step")
+_PLACING = ("pick_place", "multi_step")  # tasks that end with the object put down
+_POURING = ("pour", "multi_step")  # tasks that pour (their verdict needs the particles poured)
 
 
 class SegmentLike(Protocol):
@@ -493,9 +500,10 @@ def execute(
     Args:
         pm: The physics model of the task's world (:func:`~graspbench.sim.model.build_physics_model`).
         segments: The planned segments in order (``Outcome.segments``); the first starts at home.
-        task: ``pick_place`` or ``pour``.
+        task: ``pick_place``, ``pour`` or ``multi_step``.
         T_world_start: Object pose at the start [m].
-        T_world_goal: Object pose at the goal (pick-and-place) or pouring pose; may be ``None``
+        T_world_goal: Object pose where it is put down (pick-and-place, the last step of a
+            multi-step task) or the pouring pose; may be ``None``
             for pouring.
         T_object_hand: The planned grasp (pose of ``grasp_site`` in the object frame). The held
             pose that slip is measured against is the one found after closing; the planned one
@@ -521,12 +529,12 @@ def execute(
     """
     wall0 = time.perf_counter()
     cfg = cfg or pm.cfg
-    if task not in ("pick_place", "pour"):
-        raise ConfigError(f"task must be pick_place or pour, got {task!r}")
+    if task not in _TASKS:
+        raise ConfigError(f"task must be one of {', '.join(_TASKS)}, got {task!r}")
     if not segments:
         raise ConfigError("nothing to execute: the plan has no segments")
-    if task == "pick_place" and T_world_goal is None:
-        raise ConfigError("a pick-and-place execution needs the goal pose")
+    if task in _PLACING and T_world_goal is None:
+        raise ConfigError(f"a {task} execution needs the pose the object is put down at")
     pre = np.asarray(preshape, dtype=float).reshape(6)
     T_s = spatial.validate_T(T_world_start, "T_world_start")
     T_ho_planned = spatial.inv_T(spatial.validate_T(T_object_hand, "T_object_hand"))
@@ -574,7 +582,7 @@ def execute(
             run.follow(np.asarray(seg.path, dtype=float))
             if dwell_s and dwell_s.get(seg.name, 0.0) > 0:
                 run.wait(float(dwell_s[seg.name]))
-            if task == "pour" and seg.name == dwell_after:
+            if task in _POURING and seg.name == dwell_after:
                 if run.phase != "pour":
                     run.begin("pour")
                 run.pouring = True
@@ -582,7 +590,7 @@ def execute(
         if run.slip_reason:
             raise _Failed(run.slip_reason)
         run.begin("settle")
-        if task == "pick_place":
+        if task in _PLACING:
             run.wait_rest()
         else:
             run.wait(cfg.particle_settle_s)
@@ -610,16 +618,16 @@ def _verdict(
     place_err = tilt = nan
     poured = spilled = sp_t = sp_p = nan
     T_obj = object_pose(pm)
-    if task == "pick_place" and T_world_goal is not None and not reason:
+    place_reason = ""
+    if task in _PLACING and T_world_goal is not None and not reason:
         T_g = np.asarray(T_world_goal, dtype=float)
         place_err = float(np.linalg.norm(T_obj[:3, 3] - T_g[:3, 3]))
         tilt = _axis_angle_deg(T_obj[:3, 2], T_g[:3, 2])
-        reason = (
+        place_reason = (
             checks.tipped(tilt, cfg)
             or checks.placed_offset(place_err, cfg)
             or checks.touching_after_release(run.touching(run.is_hand))
         )
-        failed_phase = "settle" if reason else ""
     if pm.n_particles:
         P = particle_positions(pm)
         in_rec = np.zeros(pm.n_particles, dtype=bool)
@@ -638,9 +646,11 @@ def _verdict(
         before = run.out_before_pour if run.out_before_pour is not None else np.ones(pm.n_particles, bool)
         sp_t = float(np.count_nonzero(out & before)) / n
         sp_p = spilled - sp_t
-        if task == "pour" and not reason:
-            reason = checks.spilled(poured, cfg)
+        if task in _POURING and not reason:
+            reason = checks.spilled(poured, cfg)  # a multi-step task poured before it placed
             failed_phase = "settle" if reason else ""
+    if place_reason and not reason:
+        reason, failed_phase = place_reason, "settle"
     moving = [p for p in run.phases if p.name not in ("close", "open", "settle")]
     return Execution(
         success=not reason,

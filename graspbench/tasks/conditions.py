@@ -15,7 +15,10 @@ from graspbench.vocabulary import ROLE_OF_TASK_OBJECT, TASKS, VARIANTS
 from graspbench.world.catalog import PathLike, list_objects, load_object, objects_with_role
 from graspbench.world.objects import ObjectModel
 
-__all__ = ["objects_with_role", "role_object", "validate_condition"]
+__all__ = ["TASKS_WITH_RECEIVER", "objects_with_role", "role_object", "validate_condition"]
+
+TASKS_WITH_RECEIVER: tuple[str, ...] = ("pour", "multi_step")
+"""Tasks whose conditions name a receiver (every multi-step variant pours)."""
 
 _ROLE_KIND = {"pick_place": "pick-and-place object", "poured": "poured object", "receiver": "receiver"}
 """How an error message names an object lacking a role."""
@@ -65,8 +68,8 @@ def validate_condition(
         variant: One of the task's :data:`~graspbench.vocabulary.VARIANTS`.
         object: Manipulated object; its ``roles`` must hold the task's role
             (:data:`~graspbench.vocabulary.ROLE_OF_TASK_OBJECT`).
-        receiver: Receiving object of a pouring task (its ``roles`` must hold ``receiver``);
-            ``None`` for pick-and-place.
+        receiver: Receiving object of a pouring or multi-step task (its ``roles`` must hold
+            ``receiver``); ``None`` for pick-and-place.
         object_dirs: Further folders of object YAMLs.
 
     Raises:
@@ -79,7 +82,7 @@ def validate_condition(
     if variant not in VARIANTS[task]:
         raise UnknownNameError(f"{task} variant", variant, VARIANTS[task])
     role_object(object, ROLE_OF_TASK_OBJECT[task], dirs)
-    if task == "pour":
+    if task in TASKS_WITH_RECEIVER:
         if receiver is None:
             raise UnknownNameError("receiver", receiver, objects_with_role("receiver", dirs))
         role_object(receiver, "receiver", dirs, kind="receiver")

@@ -27,6 +27,7 @@ __all__ = [
     "PickPlaceConfig",
     "fixture_radius",
     "goal_pose_options",
+    "place_goal",
     "referential_yaw",
     "sample_pick_place",
     "yaw_offsets",
@@ -109,6 +110,46 @@ def fixture_radius(fixture: str, scene: SceneConfig) -> float:
     raise UnknownNameError("fixture", fixture, ("none", "box", "open_box"))
 
 
+def place_goal(
+    rng: np.random.Generator,
+    cfg: PickPlaceConfig,
+    fixture: str,
+    scene: SceneConfig,
+    xy_goal: npt.ArrayLike,
+    T_world_start: np.ndarray,
+    shoulder: npt.ArrayLike,
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """The goal of putting an object down at a drawn point: position, fixture pose, Algorithm 1's options.
+
+    Draws the fixture's yaw when there is one (a box, or an open box the object goes into).
+
+    Args:
+        rng: The trial's generator.
+        cfg: Sampling settings (Algorithm 1's N).
+        fixture: ``none``, ``box`` or ``open_box`` (:data:`FIXTURE_OF_VARIANT`).
+        scene: The workcell (table top, box sizes).
+        xy_goal: The goal point (2,) on the table [m].
+        T_world_start: (4, 4) the object's start pose (its yaw is Algorithm 1's first option).
+        shoulder: World position (3,) of the arm's shoulder [m] (γ is measured from it).
+
+    Returns:
+        ``(p_goal, T_world_fixture, goal_options)``: (3,) goal position [m], (4, 4) fixture pose or
+        ``None``, (N+1, 4, 4) upright goal poses from the start's yaw towards γ.
+    """
+    xy_g = np.asarray(xy_goal, dtype=float)
+    T_fix = None
+    z_goal = scene.table_top_z + scene.clearance
+    if fixture == "box":
+        T_fix = upright_pose(xy_g, rng.uniform(-np.pi, np.pi), scene.table_top_z)
+        z_goal = scene.table_top_z + 2 * scene.box_half_extents[2] + scene.clearance
+    elif fixture == "open_box":
+        T_fix = upright_pose(xy_g, rng.uniform(-np.pi, np.pi), scene.table_top_z)
+        z_goal = scene.table_top_z + scene.open_box_wall + scene.clearance
+    p_goal = np.array([xy_g[0], xy_g[1], z_goal])
+    gamma = referential_yaw(shoulder, T_world_start[:3, 3], p_goal)
+    return p_goal, T_fix, goal_pose_options(T_world_start, p_goal, gamma, cfg.goal_yaw_steps)
+
+
 def sample_pick_place(
     rng: np.random.Generator,
     cfg: PickPlaceConfig,
@@ -150,15 +191,5 @@ def sample_pick_place(
     )
     if xy_g is None:
         return None
-    T_fix = None
-    z_goal = z_table
-    if fixture == "box":
-        T_fix = upright_pose(xy_g, rng.uniform(-np.pi, np.pi), scene.table_top_z)
-        z_goal = scene.table_top_z + 2 * scene.box_half_extents[2] + scene.clearance
-    elif fixture == "open_box":
-        T_fix = upright_pose(xy_g, rng.uniform(-np.pi, np.pi), scene.table_top_z)
-        z_goal = scene.table_top_z + scene.open_box_wall + scene.clearance
-    p_goal = np.array([xy_g[0], xy_g[1], z_goal])
-    gamma = referential_yaw(shoulder, T_s[:3, 3], p_goal)
-    options = goal_pose_options(T_s, p_goal, gamma, cfg.goal_yaw_steps)
+    p_goal, T_fix, options = place_goal(rng, cfg, fixture, scene, xy_g, T_s, shoulder)
     return TaskInstance("pick_place", T_s, options, p_goal=p_goal, T_world_fixture=T_fix)

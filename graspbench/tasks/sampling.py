@@ -11,7 +11,7 @@ see :data:`REGION_KEYS`.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
@@ -162,11 +162,26 @@ class SamplingRegion:
         Returns:
             The point, or ``None`` when a bounded number of draws found none far enough.
         """
-        a = np.asarray(anchor, dtype=float)
-        separation = max(self.min_separation, clearance)
+        return self.draw_apart_all(rng, scene, [(anchor, clearance)], radius)
+
+    def draw_apart_all(
+        self,
+        rng: np.random.Generator,
+        scene: SceneConfig,
+        anchors: Sequence[tuple[npt.ArrayLike, float]],
+        radius: float,
+    ) -> np.ndarray | None:
+        """A point (2,) [m] at least ``max(min_separation, clearance)`` from each ``(anchor, clearance)``.
+
+        :meth:`draw_apart` with several points to keep away from (e.g. a start and a receiver).
+
+        Returns:
+            The point, or ``None`` when a bounded number of draws found none far enough.
+        """
+        need = [(np.asarray(a, dtype=float), max(self.min_separation, c)) for a, c in anchors]
         for _ in range(_APART_DRAWS):
             xy = self.draw_point(rng, scene, radius)
-            if np.linalg.norm(xy - a) >= separation:
+            if all(np.linalg.norm(xy - a) >= sep for a, sep in need):
                 return xy
         return None
 
@@ -182,15 +197,20 @@ class TaskInstance:
     """One random task instance: poses only (lengths [m]).
 
     Attributes:
-        task: ``pick_place`` or ``pour``.
+        task: ``pick_place``, ``pour`` or ``multi_step``.
         T_world_start: (4, 4) start pose of the manipulated object.
         goal_options: (K, 4, 4) goal poses in the order the goal guesses try them (Algorithm 1's
             yaw offsets, or Algorithm 3's poses around the receiver): of the object, or of the hand
             when ``goal_frame`` is ``hand`` (each grasp then implies its own object poses).
-        p_goal: (3,) pick-and-place goal position [m]; ``None`` for pouring.
+        p_goal: (3,) position [m] where the object is put down (pick-and-place, the last step of a
+            multi-step task); ``None`` for pouring.
         T_world_fixture: (4, 4) pose of the box of an ``on_box`` / ``in_box`` goal, else ``None``.
         T_world_receiver: (4, 4) pose of the pouring receiver, else ``None``.
         goal_frame: ``object`` or ``hand``: what ``goal_options`` place.
+        later_goal_options: The options of each further goal state of a multi-step task, in step
+            order ((K_i, 4, 4) poses of the object each); empty for a two-step task.
+        steps: The goal steps of a multi-step task (:data:`~graspbench.vocabulary.STEPS`); empty
+            for a two-step task.
     """
 
     task: str
@@ -200,3 +220,10 @@ class TaskInstance:
     T_world_fixture: np.ndarray | None = None
     T_world_receiver: np.ndarray | None = None
     goal_frame: str = "object"
+    later_goal_options: tuple[np.ndarray, ...] = ()
+    steps: tuple[str, ...] = ()
+
+    @property
+    def n_goals(self) -> int:
+        """Number of goal states (1 for a two-step task)."""
+        return 1 + len(self.later_goal_options)
