@@ -7,8 +7,9 @@ planned and executed; any difference is a change of behaviour. ``tests/test_regr
 compares the two; ``scripts/make_baseline.py`` rewrites the baseline after an intended change.
 
 Which conditions are executed in physics is chosen explicitly (:data:`EXECUTED_CONDITIONS`): the
-pick-and-place one. Executing the pouring condition too (its content particles make an execution
-~10× dearer) would take the study from ~15 s to ~90 s on two cores; its plans are still counted.
+pick-and-place one. Executing the pouring conditions too (their content particles make an
+execution ~10× dearer) would take the study from ~15 s to ~90 s on two cores; their plans are
+still counted.
 """
 
 from __future__ import annotations
@@ -52,8 +53,11 @@ SEED = 7
 CONDITIONS: tuple[tuple[str, str, str, str | None], ...] = (
     ("pick_place", "on_table", "pringles", None),
     ("pour", "pour", "soft_scrub", "red_cup"),
+    ("multi_step", "pour+on_table", "white_cup", "red_bowl"),
 )
-"""(task, variant, object, receiver) of each condition: one pick-and-place, one pouring."""
+"""(task, variant, object, receiver) of each condition: one pick-and-place, one pouring, one
+multi-step (pour, then put down on the table; ``goal`` is its first goal state, ``avg`` averages
+over all three states)."""
 
 EXECUTED_CONDITIONS: tuple[tuple[str, str, str, str | None], ...] = CONDITIONS[:1]
 """The conditions whose plans are also executed in physics (default execution settings)."""

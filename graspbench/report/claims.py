@@ -355,3 +355,71 @@ def claims_markdown(items: Sequence[Claim]) -> str:
         lines.append(f"  - Evidence: {c.evidence}.")
         lines.append(f"  - Rule: {c.rule}.")
     return "\n".join(lines)
+
+
+def multi_step_claims(
+    records: pd.DataFrame | Records, alpha: float = 0.05, min_pairs: int = 10, verdict: str = "planned"
+) -> list[Claim]:
+    """Does averaging over all states keep winning as the task grows? Questions M1–M4 on multi-step records.
+
+    M1: avg (m_a feature-scaled and summed over every state) succeeds more often than start.
+    M2: avg does at least as well as each single-state selection (start, goal_1, goal_2, ...): its
+    pooled rate is not lower and none of them is significantly better, pooled or in any group.
+    M3: avg succeeds far more often than worst. M4: avg succeeds more often than random.
+
+    Args:
+        records: Raw or prepared records; only ``multi_step`` rows are used.
+        alpha: Significance level of every test.
+        min_pairs: Fewest paired trials per comparison to decide a question.
+        verdict: ``planned`` or ``executed``.
+
+    Returns:
+        M1–M4 (undecided without enough multi-step records).
+    """
+    rec = prepare_records(records)
+    rec.success(verdict)
+    ms = rec.select(task="multi_step")
+    beats = RULE_BEATS.format(alpha=alpha)
+    present = set(ms.frame["selection"])
+    singles = sorted((s for s in present if s == "start" or s.startswith("goal")), key=_state_order)
+    out: list[Claim] = []
+    for key, other, text in (
+        (
+            "M1",
+            "start",
+            "Multi-step: m_a averaged over all states (avg) succeeds more often than at the start.",
+        ),
+        (
+            "M3",
+            "worst",
+            "Multi-step: the grasp avg ranks best succeeds far more often than the one it ranks worst.",
+        ),
+        ("M4", "random", "Multi-step: avg succeeds more often than a random feasible grasp."),
+    ):
+        s = _success(ms, "avg", other, alpha, verdict)
+        if not _enough_success([s], min_pairs):
+            out.append(_undecided(key, text, beats, _why(["avg", other], min_pairs)))
+        else:
+            assert s is not None
+            out.append(Claim(key, text, _beats(s, alpha), s.text(), beats))
+    text = "Multi-step: avg does at least as well as ranking at any single state (start or one goal state)."
+    rule = (
+        f"for each single-state selection: avg's pooled rate not lower, and that selection not "
+        f"significantly better (McNemar p < {alpha}) pooled or in any group"
+    )
+    comps = [_success(ms, "avg", s, alpha, verdict) for s in singles]
+    if not singles or not _enough_success(comps, min_pairs):
+        out.insert(1, _undecided("M2", text, rule, _why(["avg", *singles], min_pairs)))
+    else:
+        done = [c for c in comps if c is not None]
+        ok = all(c.ka >= c.kb and not (c.p < alpha and c.kb > c.ka) and c.groups_b_sig == 0 for c in done)
+        out.insert(1, Claim("M2", text, ok, ". ".join(c.text() for c in done), rule))
+    return [dataclasses.replace(c, verdict=verdict) for c in out]
+
+
+def _state_order(selection: str) -> tuple[int, str]:
+    """start first, then goal, goal_1, goal_2, ... in state order."""
+    if selection == "start":
+        return (0, "")
+    k = selection.rpartition("_")[2]
+    return (int(k) if k.isdigit() else 1, selection)

@@ -28,12 +28,13 @@ from graspbench.report.names import (
     PICK_PLACE_OBJECTS,
     POURED_OBJECTS,
     RECEIVERS,
+    SELECTION_ORDER,
     display_name,
     group_sort_key,
     ordered,
 )
 from graspbench.report.records import GROUP_KEYS, Records, prepare_records
-from graspbench.vocabulary import EXEC_FAILURE_REASONS, PAPER_SELECTIONS, SELECTIONS, TASKS
+from graspbench.vocabulary import EXEC_FAILURE_REASONS, PAPER_SELECTIONS, TASKS
 
 POUR_TABLES: dict[str, str] = dict(zip(RECEIVERS, ("III", "IV", "V"), strict=True))
 """The paper's pouring table of each receiver."""
@@ -173,6 +174,8 @@ def paper_value(paper: pd.DataFrame, row: pd.Series, metric: str) -> float:
         if row["variant"] != "on_table":
             return np.nan
         table, sel = ("II", "worst") if row["selection"] == "worst" else ("I", row["selection"])
+    elif row["task"] != "pour":
+        return np.nan  # the paper stops at two steps
     else:
         table, sel = POUR_TABLES.get(row["receiver"], ""), row["selection"]
     hit = paper_figure(paper, table, row["object"], row["receiver"], sel)
@@ -315,9 +318,11 @@ def _block_table(
     paper: pd.DataFrame,
     object_order: Sequence[str],
     as_count: bool,
+    selections: Sequence[str] = PAPER_SELECTIONS,
 ) -> PaperTable:
-    """Rows = objects, column blocks Success | Hand Disp. | Plan time, each with Goal, Start, Avg."""
-    selections = [s for s in PAPER_SELECTIONS if s in set(summ["selection"])]
+    """Rows = objects, column blocks Success | Hand Disp. | Plan time, each with the selections
+    (the paper's Goal, Start, Avg by default) present in ``summ``."""
+    selections = [s for s in selections if s in set(summ["selection"])]
     executed = _executed(summ)
     objects = ordered(list(summ["object"]), object_order)
     columns = pd.MultiIndex.from_tuples(
@@ -461,6 +466,49 @@ def table_pour(
     return _block_table(POUR_TABLES[receiver], caption, part, paper, POURED_OBJECTS, as_count=True)
 
 
+def tables_multi_step(records: pd.DataFrame | Records) -> list[PaperTable]:
+    """Tables M1, M2, ...: multi-step tasks in the paper's style, one per (steps, receiver).
+
+    Args:
+        records: Raw or prepared records.
+
+    Returns:
+        One table per multi-step variant and receiver present (none without multi-step records):
+        rows = objects; blocks Success | Hand Disp. | Plan time, each with every selection present
+        (start, each goal state, avg over all states, worst, random). No published figures: the
+        paper's tasks have two steps.
+    """
+    summ = prepare_records(records).summary
+    part = summ[summ["task"] == "multi_step"]
+    groups = sorted({(str(v), str(r)) for v, r in zip(part["variant"], part["receiver"], strict=True)})
+    selections = ordered(list(part["selection"]), SELECTION_ORDER)
+    out = []
+    for i, (variant, receiver) in enumerate(groups, start=1):
+        steps = variant.split("+")
+        pour = f"pour into the {display_name(receiver).lower()}"
+        where = ", ".join(
+            f"{pour if st == 'pour' else 'put down ' + st.replace('_', ' ')} (goal {k})"
+            for k, st in enumerate(steps, start=1)
+        )
+        caption = (
+            f"Multi-step task: pick, {where}; successes/trials per selection. Goal k ranks by m_ag at goal "
+            f"state k, Avg by the feature-scaled m_a summed over every state. {_exec_note(summ)}{MEANS_NOTE}"
+        )
+        block = part[(part["variant"] == variant) & (part["receiver"] == receiver)]
+        out.append(
+            _block_table(
+                f"M{i}",
+                caption,
+                block,
+                pd.DataFrame(columns=list(PAPER_COLUMNS)),
+                POURED_OBJECTS,
+                True,
+                selections,
+            )
+        )
+    return out
+
+
 def table_all(records: pd.DataFrame | Records) -> PaperTable:
     """Table S1: success of every selection in every condition (beyond the paper: variants, random, worst).
 
@@ -472,7 +520,7 @@ def table_all(records: pd.DataFrame | Records) -> PaperTable:
         "rate [Wilson 95%] k/n".
     """
     summ = prepare_records(records).summary
-    selections = ordered(list(summ["selection"]), SELECTIONS)
+    selections = ordered(list(summ["selection"]), SELECTION_ORDER)
     groups = sorted({tuple(r) for r in summ[list(GROUP_KEYS)].itertuples(index=False)}, key=group_sort_key)
     cells, labels = [], []
     for g in groups:
@@ -539,7 +587,7 @@ def table_survival(records: pd.DataFrame | Records) -> PaperTable:
     if not rec.executed:
         return PaperTable("E1", "", pd.DataFrame(columns=pd.Index([], name="selection")), long_frame())
     df = rec.frame
-    selections = ordered(list(df["selection"]), SELECTIONS)
+    selections = ordered(list(df["selection"]), SELECTION_ORDER)
     groups = sorted({tuple(r) for r in df[list(GROUP_KEYS)].itertuples(index=False)}, key=group_sort_key)
     rows: list[tuple[tuple[str, ...], pd.DataFrame]] = []
     for i, g in enumerate(groups):
@@ -586,7 +634,7 @@ def table_exec_failures(records: pd.DataFrame | Records) -> PaperTable:
     failed = df[~df["exec_success"] & df["exec_failure_reason"].isin(EXEC_FAILURE_REASONS)]
     if failed.empty:
         return empty
-    selections = ordered(list(rec.frame["selection"]), SELECTIONS)
+    selections = ordered(list(rec.frame["selection"]), SELECTION_ORDER)
     tasks = [t for t in TASKS if t in set(failed["task"])] + sorted(set(failed["task"]) - set(TASKS))
     cells, labels = [], []
     for task in tasks:
@@ -613,9 +661,9 @@ def table_exec_failures(records: pd.DataFrame | Records) -> PaperTable:
 
 
 def paper_tables(records: pd.DataFrame | Records, paper: pd.DataFrame | None = None) -> list[PaperTable]:
-    """Tables I, II, III, IV, V (possibly empty) and the all-selections table S1, in that order; for
-    records with the executed verdict then E1 (survival of planned successes) and E2 (causes of
-    execution failure).
+    """Tables I, II, III, IV, V (possibly empty), the multi-step tables M1, ... (when there are
+    multi-step records) and the all-selections table S1, in that order; for records with the
+    executed verdict then E1 (survival of planned successes) and E2 (causes of execution failure).
 
     Args:
         records: Raw or prepared records.
@@ -625,6 +673,7 @@ def paper_tables(records: pd.DataFrame | Records, paper: pd.DataFrame | None = N
     paper = load_paper_tables() if paper is None else paper
     out = [table_I(rec, paper), table_II(rec, paper)]
     out += [table_pour(rec, paper, r) for r in POUR_TABLES]
+    out += tables_multi_step(rec)
     out.append(table_all(rec))
     if rec.executed:
         out += [table_survival(rec), table_exec_failures(rec)]

@@ -15,19 +15,22 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from graspbench.fileio import atomic_write
-from graspbench.report.names import display_name, group_sort_key, ordered
+from graspbench.report.names import SELECTION_ORDER, display_name, group_sort_key, ordered
 from graspbench.report.paper import load_paper_tables, paper_value
 from graspbench.report.records import GROUP_KEYS, Records, prepare_records
-from graspbench.vocabulary import SELECTIONS, TASKS
+from graspbench.vocabulary import TASKS
 
 COLORS: dict[str, str] = {
     "start": "tab:orange",
     "goal": "tab:green",
+    "goal_1": "tab:green",
+    "goal_2": "tab:olive",
+    "goal_3": "tab:cyan",
     "avg": "tab:blue",
     "worst": "tab:red",
     "random": "tab:gray",
 }
-TASK_TITLES: dict[str, str] = {"pick_place": "Pick-and-place", "pour": "Pouring"}
+TASK_TITLES: dict[str, str] = {"pick_place": "Pick-and-place", "pour": "Pouring", "multi_step": "Multi-step"}
 PAPER_MARKER: dict[str, object] = {"marker": "D", "color": "black", "markersize": 4, "linestyle": "none"}
 
 
@@ -37,7 +40,7 @@ def _save(fig: Figure, path: Path) -> Path:
 
 
 def _selections(summ: pd.DataFrame) -> list[str]:
-    return ordered(list(summ["selection"]), SELECTIONS)
+    return ordered(list(summ["selection"]), SELECTION_ORDER)
 
 
 def _empty_panel(ax: Axes, title: str) -> None:

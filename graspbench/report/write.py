@@ -13,7 +13,7 @@ from typing import Any
 import pandas as pd
 
 from graspbench.fileio import atomic_write_text
-from graspbench.report.claims import claims, claims_markdown
+from graspbench.report.claims import claims, claims_markdown, multi_step_claims
 from graspbench.report.formats import to_latex, to_long, to_markdown
 from graspbench.report.paired import paired_tests_report
 from graspbench.report.paper import PaperTable, load_paper_tables, paper_tables
@@ -68,17 +68,28 @@ def _tables_markdown(tables: list[PaperTable]) -> str:
 
 
 def _report_markdown(rec: Records, tables_md: str, plots: list[Path], meta: dict[str, Any] | None) -> str:
-    lines = ["# graspbench report: grasp selection for two-step tasks", ""]
+    tasks = set(rec.frame["task"])
+    two_step, multi = bool(tasks - {"multi_step"}) or not tasks, "multi_step" in tasks
+    kind = "two-step and multi-step" if two_step and multi else "multi-step" if multi else "two-step"
+    lines = [f"# graspbench report: grasp selection for {kind} tasks", ""]
     lines += ["## Run", ""]
     for k, v in (meta or {}).items():
         lines.append(f"- **{k}**: {v}")
     lines += [f"- **records**: {_trial_counts(rec.frame)}", ""]
-    lines += ["## The paper's claims", ""]
-    if not rec.executed:
-        lines += [claims_markdown(claims(rec)), ""]
-    else:
-        for verdict, heading in _CLAIM_HEADINGS.items():
-            lines += [heading, "", claims_markdown(claims(rec, verdict=verdict)), ""]
+    sections = []
+    if two_step:
+        sections.append(("## The paper's claims", claims))
+    if multi:
+        sections.append(
+            ("## Beyond the paper: does averaging over all states keep winning?", multi_step_claims)
+        )
+    for title, decide in sections:
+        lines += [title, ""]
+        if not rec.executed:
+            lines += [claims_markdown(decide(rec)), ""]
+        else:
+            for verdict, heading in _CLAIM_HEADINGS.items():
+                lines += [heading, "", claims_markdown(decide(rec, verdict=verdict)), ""]
     lines += ["## Tables", "", tables_md, ""]
     lines += ["## Plots", ""]
     lines += [f"![{p.stem}]({p.name})" for p in plots]
