@@ -37,11 +37,12 @@ from graspbench.metric import MetricConfig
 from graspbench.planning.config import PlannerConfig
 from graspbench.robot.arm import ARMS
 from graspbench.sim.config import ExecConfig
-from graspbench.tasks.conditions import TASKS_WITH_RECEIVER, validate_condition
+from graspbench.tasks.conditions import takes_receiver, validate_condition
+from graspbench.tasks.multi_step import check_steps
 from graspbench.tasks.pick_place import PickPlaceConfig
 from graspbench.tasks.pour import PourConfig
 from graspbench.tasks.sampling import REGION_KEYS, SamplingRegion
-from graspbench.vocabulary import STEP_SEPARATOR, STEPS, VARIANTS, goal_state_of
+from graspbench.vocabulary import STEP_SEPARATOR, goal_state_of
 from graspbench.world.catalog import load_object
 from graspbench.world.scene import SceneConfig
 
@@ -274,15 +275,10 @@ def _study_variant(st: dict[str, Any], i: int) -> str:
         return variant
     if task != "multi_step":
         raise ConfigError(f"studies[{i}] ({task}): steps are for task multi_step, got steps {steps}")
-    for step in steps:
-        if step not in STEPS:
-            raise UnknownNameError(f"studies[{i}] step", step, STEPS)
-    joined = STEP_SEPARATOR.join(steps)
-    if joined not in VARIANTS["multi_step"]:
-        raise ConfigError(
-            f"studies[{i}]: steps {steps} are not a multi-step task this planner runs (one pour, then "
-            f"the object put down): {', '.join(VARIANTS['multi_step'])}"
-        )
+    try:
+        joined = STEP_SEPARATOR.join(check_steps(steps))
+    except ConfigError as e:
+        raise ConfigError(f"studies[{i}]: {e}") from None
     if variant and variant != joined:
         raise ConfigError(f"studies[{i}]: variant {variant!r} contradicts steps {steps} ({joined!r})")
     return joined
@@ -298,9 +294,9 @@ def _conditions(studies: list[dict[str, Any]], object_dirs: tuple[str, ...]) -> 
         where = f"studies[{i}] ({task}/{variant})"
         if not objects:
             raise ConfigError(f"{where} lists no object (studies[].objects)")
-        if task in TASKS_WITH_RECEIVER and not receivers:
+        if takes_receiver(task, variant) and not receivers:
             raise ConfigError(f"{where}: a {task} study needs at least one receiver (studies[].receivers)")
-        if task not in TASKS_WITH_RECEIVER and receivers:
+        if not takes_receiver(task, variant) and receivers:
             raise ConfigError(f"{where}: a {task} study takes no receivers, got {receivers}")
         for obj in objects:
             for rec in receivers or [None]:

@@ -27,11 +27,17 @@ VARIANTS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
     {
         "pick_place": PLACE_STEPS,
         "pour": ("pour",),
-        "multi_step": tuple(f"pour{STEP_SEPARATOR}{p}" for p in PLACE_STEPS),
+        "multi_step": (
+            *(f"pour{STEP_SEPARATOR}{p}" for p in PLACE_STEPS),
+            f"on_table{STEP_SEPARATOR}pour",
+            f"on_box{STEP_SEPARATOR}on_table",
+        ),
     }
 )
-"""Variants of each task (the goal's kind: on the table, on a box, in an open box; pouring; a
-multi-step task's steps joined by :data:`STEP_SEPARATOR`: pour, then put the object down)."""
+"""Variants of each task (the goal's kind: on the table, on a box, in an open box; pouring). A
+multi-step task's variant is its steps joined by :data:`STEP_SEPARATOR`; any list that
+:func:`graspbench.tasks.multi_step.steps_of` accepts is one, those listed here are examples (and
+the table order)."""
 
 ALL_VARIANTS: tuple[str, ...] = tuple(v for t in TASKS for v in VARIANTS[t])
 """Every variant, in table order."""
@@ -66,7 +72,8 @@ ROLES: tuple[str, ...] = ("pick_place", "poured", "receiver")
 ROLE_OF_TASK_OBJECT: MappingProxyType[str, str] = MappingProxyType(
     {"pick_place": "pick_place", "pour": "poured", "multi_step": "poured"}
 )
-"""The role the manipulated object of a task must have."""
+"""The role the manipulated object of a task must have (a multi-step task without a pour step:
+``pick_place``)."""
 
 KEY_COLUMNS: tuple[str, ...] = ("task", "variant", "object", "receiver", "trial", "seed")
 """Columns identifying one trial."""

@@ -36,7 +36,7 @@ from graspbench.sim.config import ExecConfig
 from graspbench.tasks.multi_step import fixture_of_steps, sample_multi_step, steps_of
 from graspbench.tasks.pick_place import PickPlaceConfig, goal_pose_options, referential_yaw
 from graspbench.tasks.pour import PourConfig
-from graspbench.vocabulary import EXEC_COLUMNS, TIME_COLUMNS, VARIANTS, goal_state_of
+from graspbench.vocabulary import EXEC_COLUMNS, STEP_SEPARATOR, TIME_COLUMNS, VARIANTS, goal_state_of
 from graspbench.world.catalog import load_object
 from graspbench.world.scene import SceneConfig
 
@@ -45,6 +45,7 @@ SETTINGS = StudySettings(planner=PlannerConfig(time_limit_s=10.0), execute=None,
 PHYSICS = dataclasses.replace(SETTINGS, execute=ExecConfig())
 KEY = TrialKey("multi_step", "pour+on_table", "pringles", "red_bowl", 0, 0)
 SHOULDER = np.array([0.0, 0.0, 1.2])
+T, F = True, False
 
 
 def _strip(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -66,12 +67,27 @@ def result() -> TrialResult:
 # ---------------------------------------------------------------------------- steps as data
 def test_steps_of_a_variant_and_the_fixture_they_need() -> None:
     assert steps_of("pour+on_table") == ("pour", "on_table")
+    assert steps_of("on_box+on_table+pour") == ("on_box", "on_table", "pour")
     assert fixture_of_steps(("pour", "on_box")) == "box"
-    assert fixture_of_steps(("pour", "in_box")) == "open_box"
+    assert fixture_of_steps(("on_table", "in_box")) == "open_box"
     assert fixture_of_steps(("pour", "on_table")) == "none"
-    with pytest.raises(UnknownNameError, match="pour\\+on_table") as info:
-        steps_of("on_table+pour")
-    assert "\n" not in str(info.value)
+    for v in VARIANTS["multi_step"]:
+        assert STEP_SEPARATOR.join(steps_of(v)) == v
+
+
+@pytest.mark.parametrize(
+    ("variant", "error", "needle"),
+    [
+        ("pour+on_shelf", UnknownNameError, "'on_shelf'"),
+        ("on_table", ConfigError, "at least two steps"),
+        ("pour+on_table+pour", ConfigError, "pours once"),
+        ("on_box+in_box", ConfigError, "one fixture"),
+    ],
+)
+def test_steps_a_planner_cannot_run_are_refused_in_one_line(variant: str, error: type, needle: str) -> None:
+    with pytest.raises(error) as info:
+        steps_of(variant)
+    assert needle in str(info.value) and "\n" not in str(info.value)
 
 
 def test_goal_state_selection_names() -> None:
@@ -306,8 +322,8 @@ def test_a_user_composes_a_task_in_yaml(tmp_path: Path) -> None:
     ("study", "selections", "needle"),
     [
         ({"task": "multi_step", "steps": ["pour", "on_shelf"]}, None, "'on_shelf'"),
-        ({"task": "multi_step", "steps": ["on_table", "pour"]}, None, "pour+on_table"),
-        ({"task": "multi_step", "steps": ["pour", "pour"]}, None, "one pour"),
+        ({"task": "multi_step", "steps": ["pour", "on_table", "pour"]}, None, "pours once"),
+        ({"task": "multi_step", "steps": ["on_table"]}, None, "at least two steps"),
         ({"task": "pick_place", "steps": ["on_table"]}, None, "steps are for task multi_step"),
         (
             {"task": "multi_step", "variant": "pour+on_box", "steps": ["pour", "on_table"]},
@@ -315,6 +331,7 @@ def test_a_user_composes_a_task_in_yaml(tmp_path: Path) -> None:
             "contradicts",
         ),
         ({"task": "multi_step", "steps": ["pour", "on_table"], "receivers": []}, None, "receiver"),
+        ({"task": "multi_step", "steps": ["on_box", "on_table"]}, None, "takes no receiver"),
         ({"task": "multi_step", "steps": ["pour", "on_table"]}, ["start", "goal_3"], "goal_3"),
         ({"task": "pick_place", "variant": "on_table", "receivers": []}, ["goal_2"], "1 goal state"),
         ({"task": "multi_step"}, None, "no variant"),
@@ -330,7 +347,77 @@ def test_bad_steps_are_one_line_errors(tmp_path: Path, study, selections, needle
     assert "\n" not in msg and needle in msg
 
 
-def test_every_multi_step_variant_is_a_pour_then_a_place() -> None:
-    for v in VARIANTS["multi_step"]:
-        first, place = steps_of(v)
-        assert first == "pour" and place in VARIANTS["pick_place"]
+def test_a_task_without_a_pour_takes_a_pick_and_place_object_and_no_receiver(tmp_path: Path) -> None:
+    study = {"task": "multi_step", "steps": ["on_box", "on_table"], "objects": ["master_chef_can"]}
+    s = study_from_config(_experiment(tmp_path, study))
+    assert {(k.variant, k.receiver) for k in s.keys} == {("on_box+on_table", None)}
+
+
+# ---------------------------------------------------------------------------- a regrasp
+REGRASP_KEY = TrialKey("multi_step", "on_box+on_table", "pringles", None, 1, 0)
+
+
+@pytest.fixture(scope="module")
+def regrasp() -> TrialResult:
+    return trial_result(SETTINGS, REGRASP_KEY)
+
+
+def test_a_put_down_before_the_last_step_is_followed_by_a_regrasp(regrasp: TrialResult) -> None:
+    b = bench(SETTINGS, REGRASP_KEY)
+    inst = regrasp.instance
+    assert inst is not None and inst.T_world_receiver is None and inst.T_world_fixture is not None
+    ok = [s for s in regrasp.selections if s.outcome is not None and s.outcome.success]
+    assert ok
+    d = mujoco.MjData(b.world.model)
+    w = b.world
+    for s in ok:
+        assert s.state is not None and s.outcome is not None
+        names = [seg.name for seg in s.outcome.segments]
+        assert names == [
+            "reach", "approach", "lift", "transport", "place", "retreat",
+            "approach", "lift", "carry", "place", "retreat", "return",
+        ]  # fmt: skip
+        assert [seg.held for seg in s.outcome.segments] == [F, F, T, T, T, F, F, T, T, T, F, F]
+        first, second = s.state.put_downs
+        np.testing.assert_array_equal(first, s.state.T_world_goal)
+        # Each place segment ends at the grasp of its put-down (MuJoCo FK).
+        for i, T_place in zip([4, 9], (first, second), strict=True):
+            q = s.outcome.segments[i].path[-1]
+            d.qpos[: q.size] = q
+            mujoco.mj_kinematics(w.model, d)
+            T_site = T_place @ s.state.T_object_hand
+            np.testing.assert_allclose(d.site_xpos[w.grasp_site_id], T_site[:3, 3], atol=2e-3)
+        # The regrasp starts where the retreat ended; the object stands at the first put-down meanwhile.
+        np.testing.assert_array_equal(s.outcome.segments[6].path[0], s.outcome.segments[5].path[-1])
+        for seg, expected in ((5, first), (6, first), (10, second), (11, second)):
+            s.state.apply(w, s.outcome, seg)
+            assert not w.held
+            np.testing.assert_allclose(w.data.mocap_pos[w.object_mocap], expected[:3, 3], atol=1e-12)
+        w.detach()
+
+
+def test_a_regrasp_judges_the_put_down_before_it() -> None:
+    from graspbench.experiment.trial import execute_plan, physics_model
+    from graspbench.sim.execute import execute
+
+    r = trial_result(dataclasses.replace(PHYSICS, selections=("avg",)), REGRASP_KEY)
+    (s,) = r.selections
+    assert s.outcome is not None and s.state is not None and s.outcome.success
+    assert s.execution is not None and s.execution.success
+    assert s.execution.place_error_m <= ExecConfig().place_error_m
+    pm = physics_model(PHYSICS, REGRASP_KEY)
+    again = execute_plan(pm, "multi_step", s.outcome, s.state).record()
+    expected = s.execution.record()
+    np.testing.assert_equal(
+        {k: again[k] for k in again if k not in TIME_COLUMNS},
+        {k: expected[k] for k in expected if k not in TIME_COLUMNS},
+    )
+    # The same motion, told that the first put-down belonged 5 cm away, fails there.
+    st = s.state
+    off = st.put_downs[0].copy()
+    off[0, 3] += 0.05
+    ex = execute(
+        pm, s.outcome.segments, "multi_step", st.T_world_start, st.T_world_final, st.T_object_hand,
+        st.preshape, T_world_fixture=st.T_world_fixture, T_world_put_downs=(off, st.put_downs[1]),
+    )  # fmt: skip
+    assert not ex.success and ex.failure_reason == "exec_place_offset" and ex.failed_phase == "settle"

@@ -39,7 +39,7 @@ from graspbench.robot.ik_srs import psi_grid
 from graspbench.sim.config import ExecConfig
 from graspbench.sim.execute import Execution, execute
 from graspbench.sim.model import PhysicsModel, build_physics_model
-from graspbench.tasks.conditions import TASKS_WITH_RECEIVER, validate_condition
+from graspbench.tasks.conditions import takes_receiver, validate_condition
 from graspbench.tasks.multi_step import fixture_of_steps, sample_multi_step, steps_of
 from graspbench.tasks.pick_place import FIXTURE_OF_VARIANT, sample_pick_place
 from graspbench.tasks.pour import PourGeometry, hand_goal_object_poses, sample_pour
@@ -48,6 +48,7 @@ from graspbench.vocabulary import (
     EXEC_COLUMNS,
     GOAL_AWARE_SELECTIONS,
     KEY_COLUMNS,
+    PLACE_STEPS,
     RECORD_COLUMNS,
     SELECTIONS,
     failure_reason,
@@ -183,7 +184,7 @@ def bench(settings: StudySettings, key: TrialKey) -> Bench:
         _ARMS[settings.robot] = load_arm(settings.robot)
     arm = _ARMS[settings.robot]
     fixture = _fixture(key)
-    receiver = key.receiver if key.task in TASKS_WITH_RECEIVER else None
+    receiver = key.receiver if takes_receiver(key.task, key.variant) else None
     ck = (
         settings.robot,
         key.object,
@@ -208,7 +209,7 @@ def bench(settings: StudySettings, key: TrialKey) -> Bench:
         )
         checker = CollisionChecker(world, cache=True, prefilter=CollisionPrefilter(world).provably_free)
         gcfg = settings.grasps
-        if key.task in TASKS_WITH_RECEIVER:  # a hand over the opening cannot pour
+        if takes_receiver(key.task, key.variant):  # a hand over the opening cannot pour
             gcfg = dataclasses.replace(gcfg, top_grasps=False)
         grasps = generate_grasps(world.object_model, gcfg, hand_check=world)
         if not grasps:
@@ -234,8 +235,6 @@ def sample_task(
         return sample_pick_place(
             rng, settings.pick_place, key.variant, settings.scene, w.object_model.radius, w.shoulder_point
         )
-    if w.receiver_model is None:
-        raise ConfigError(f"{key.task} trial {key} has no receiver")
     if key.task == "multi_step":
         return sample_multi_step(
             rng,
@@ -247,6 +246,8 @@ def sample_task(
             w.receiver_model,
             w.shoulder_point,
         )
+    if w.receiver_model is None:
+        raise ConfigError(f"{key.task} trial {key} has no receiver")
     return sample_pour(rng, settings.pour, settings.scene, w.object_model, w.receiver_model, w.shoulder_point)
 
 
@@ -485,12 +486,23 @@ class PlanState:
         """(4, 4) object pose at the last goal state (where it is left), ``None`` without goals."""
         return self.later_goals[-1] if self.later_goals else self.T_world_goal
 
+    @property
+    def put_downs(self) -> tuple[np.ndarray, ...]:
+        """(4, 4) object poses where the plan releases the object, in order (a two-step task: its
+        goal; a multi-step task: the goals of its put-down steps; none without goals)."""
+        if self.T_world_goal is None:
+            return ()
+        goals = (self.T_world_goal, *self.later_goals)
+        if not self.steps:
+            return (self.T_world_goal,)
+        return tuple(T for step, T in zip(self.steps, goals, strict=True) if step in PLACE_STEPS)
+
     def apply(self, world: World, outcome: Outcome, segment: int) -> None:
         """Put ``world`` in the state segment ``segment`` of ``outcome`` was checked in.
 
         Fixture and receiver at their poses, the hand at the grasp's preshape, and the object held
         at the grasp during a held segment, else standing at the start (before the first held
-        segment) or at the last goal (after it: :attr:`T_world_final`).
+        segment) or where the plan last released it (:attr:`put_downs`, in order).
         """
         world.set_fixture_pose(self.T_world_fixture)
         world.set_receiver_pose(self.T_world_receiver)
@@ -500,12 +512,12 @@ class PlanState:
         if segs[segment].held:
             world.attach(self.T_object_hand)
             return
-        first_held = next((i for i, s in enumerate(segs) if s.held), len(segs))
-        final = self.T_world_final
-        if segment < first_held or final is None:
+        releases = sum(1 for i in range(segment) if segs[i].held and not segs[i + 1].held)
+        places = self.put_downs
+        if releases == 0 or not places:
             world.set_object_pose(self.T_world_start)
         else:
-            world.set_object_pose(final)
+            world.set_object_pose(places[min(releases, len(places)) - 1])
 
 
 def plan_grasp(
@@ -603,6 +615,7 @@ def execute_plan(
         cfg,
         T_world_fixture=state.T_world_fixture,
         T_world_receiver=state.T_world_receiver,
+        T_world_put_downs=state.put_downs,
     )
 
 

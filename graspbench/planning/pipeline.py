@@ -4,9 +4,10 @@ Pick-and-place: home → pre-grasp (OMPL) → approach (straight) → close → 
 transport (OMPL, held) → pre-place → place (straight, held) → release → retreat (straight) →
 home (OMPL). Pouring: home → pre-grasp → approach → close → lift → transport to the pre-pour
 pose (OMPL, held, the poured object upright) → tilt into the pouring pose (straight, held) →
-untilt (the tilt backwards) → home (OMPL, held). Multi-step (pour, then put down): the pouring
-task up to the untilt → carry (OMPL, held, the emptied object free to tip) → pre-place → place →
-release → retreat → home, as pick-and-place from the untilted configuration on.
+untilt (the tilt backwards) → home (OMPL, held). A multi-step task chains its goal steps from the
+lift on: each pour or put-down as in the two-step tasks (the way to each later step is ``carry``,
+held upright while a pour is ahead), a put-down that is not the last followed by a regrasp (the
+retreat backwards, close, lift), home after the last step.
 
 "Straight" segments are straight in Cartesian space (:mod:`~graspbench.planning.cartesian`): the
 grasp-site pose is interpolated along the line (the tilt: turned about the poured object's lip,
@@ -48,8 +49,9 @@ from graspbench.planning.ompl import densify, path_length, plan
 from graspbench.robot.arm import Arm, IkBatch
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.robot.motion_bound import MotionBound
+from graspbench.tasks.multi_step import check_steps
 from graspbench.tasks.pour import PourGeometry, tilt_path
-from graspbench.vocabulary import PLACE_STEPS, SEGMENTS, TASKS, failure_reason
+from graspbench.vocabulary import SEGMENTS, TASKS, failure_reason
 from graspbench.world.collision import CollisionChecker
 
 __all__ = ["Outcome", "PlannerConfig", "Segment", "TaskPlanner", "hand_path_length", "home_configuration"]
@@ -501,26 +503,23 @@ class TaskPlanner:
             q_grasp_candidates: (k, 7) collision-free IK solutions at the grasp (from m_a).
             seed: Seed of the OMPL segments.
             later_goals: Object poses at the further goal states of a multi-step task.
-            steps: The goal steps of a multi-step task: ``("pour", <place>)`` (the pour at
-                ``T_world_goal``, then the object put down at ``later_goals[0]``; without a
-                ``T_world_goal``, ``later_goals`` may be empty).
+            steps: The goal steps of a multi-step task
+                (:func:`~graspbench.tasks.multi_step.check_steps`): the first at ``T_world_goal``,
+                the others at ``later_goals`` (empty without a ``T_world_goal``).
 
         Raises:
             ConfigError: for an unknown task, or steps and goals a multi-step plan cannot run.
         """
         if task not in TASKS:
             raise ConfigError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
-        if task == "multi_step" and (
-            len(steps) != 2
-            or steps[0] != "pour"
-            or steps[1] not in PLACE_STEPS
-            or (T_world_goal is not None and len(later_goals) != 1)
-        ):
-            raise ConfigError(
-                f"a multi-step plan pours, then puts the object down (steps pour, then one of "
-                f"{', '.join(PLACE_STEPS)}, with one further goal), got steps {list(steps)} and "
-                f"{len(later_goals)} further goal(s)"
-            )
+        if task == "multi_step":
+            steps = check_steps(steps)
+            if T_world_goal is not None and len(later_goals) != len(steps) - 1:
+                raise ConfigError(
+                    f"a multi-step plan of {len(steps)} steps needs {len(steps) - 1} further goal(s), "
+                    f"got {len(later_goals)}"
+                )
+        pours = task == "pour" or (task == "multi_step" and "pour" in steps)
         t0 = time.perf_counter()
         times: dict[str, float] = {}
         segments: list[Segment] = []
@@ -574,7 +573,7 @@ class TaskPlanner:
             add("reach", reach, False, planned)
             add("approach", approach, False, False)
             # --- close and lift.
-            self.hold(T_oh, upright=task in ("pour", "multi_step"))
+            self.hold(T_oh, upright=pours)
             lift_path = self._line("lift", q_g, T_grasp, [up @ T_grasp for up in ups])
             if lift_path is None:
                 raise _Fail("no_ik_lift")
@@ -584,10 +583,9 @@ class TaskPlanner:
                 self._place(T_g, T_oh, q_lift, ups, backs, seed, add, lap)
             elif task == "pour":
                 self._pour(T_g, T_oh, q_lift, seed, add, lap)
-            else:  # pour, then carry the emptied object on and put it down
-                q_poured = self._pour(T_g, T_oh, q_lift, seed, add, lap, last=False)
-                T_place = np.asarray(later_goals[0], dtype=float)
-                self._place(T_place, T_oh, q_poured, ups, backs, seed + 2, add, lap, link="carry")
+            else:
+                goals = [T_g, *(np.asarray(T, dtype=float) for T in later_goals)]
+                self._steps(steps, goals, T_oh, q_lift, ups, backs, seed, add, lap)
         except _Fail as f:
             self.hold(None)
             return Outcome(
@@ -623,11 +621,18 @@ class TaskPlanner:
         add: Callable[[str, np.ndarray, bool, bool], None],
         lap: Callable[[str], float],
         link: str = "transport",
-    ) -> None:
+        last: bool = True,
+        upright: bool = False,
+    ) -> np.ndarray:
         """Carry the held object from ``q_lift`` to above ``T_g``, lower it, release, retreat, go home.
 
         ``link`` names the planned segment to the pre-place configuration (``transport`` from the
-        lift, ``carry`` after a pour); OMPL seeds ``seed + 1`` (it) and ``seed + 2`` (home).
+        lift, ``carry`` from an earlier step); OMPL seeds ``seed + 1`` (it) and ``seed + 2``
+        (home). ``last``: the task ends here (the way home follows). ``upright``: the object still
+        holds content (the cone constraint while it is carried and lowered).
+
+        Returns:
+            The retreat (from the place configuration to the stand-off).
         """
         w = self.world
         T_place = T_g @ T_oh
@@ -643,7 +648,7 @@ class TaskPlanner:
             self.hold(None)
             w.set_object_pose(T_g)
             retreat = self._line("retreat", q_p, T_place, [T_place @ back for back in backs])
-            self.hold(T_oh)
+            self.hold(T_oh, upright=upright)
             if retreat is not None:
                 chosen = (rise[::-1].copy(), retreat)
                 break
@@ -658,9 +663,50 @@ class TaskPlanner:
         self.hold(None)
         w.set_object_pose(T_g)
         add("retreat", retreat, False, False)
-        if self.cfg.return_home:
+        if last and self.cfg.return_home:
             home, planned = self._link("return", retreat[-1], self.q_home, seed + 2)
             add("return", home, False, planned)
+        return retreat
+
+    def _steps(
+        self,
+        steps: Sequence[str],
+        goals: Sequence[np.ndarray],
+        T_oh: np.ndarray,
+        q_lift: np.ndarray,
+        ups: list[np.ndarray],
+        backs: list[np.ndarray],
+        seed: int,
+        add: Callable[[str, np.ndarray, bool, bool], None],
+        lap: Callable[[str], float],
+    ) -> None:
+        """The goal steps of a multi-step task, from the lifted object on.
+
+        Step i pours or puts down at ``goals[i]``, its planned segments seeded ``seed + 2i + 1``
+        (the way there: ``transport`` for the first step, ``carry`` after) and ``seed + 2i + 2``
+        (home, after the last step). While a pour is still ahead the object is held upright. After
+        a put-down that is not the last step, the hand grasps the object again where it stands:
+        the retreat backwards, then a lift (``no_ik_lift`` if none is free).
+        """
+        q = q_lift
+        for i, (step, T_i) in enumerate(zip(steps, goals, strict=True)):
+            last, link, content = i == len(steps) - 1, "transport" if i == 0 else "carry", "pour" in steps[i:]
+            if step == "pour":
+                q = self._pour(T_i, T_oh, q, seed + 2 * i, add, lap, last=last, link=link)
+                continue
+            if content:
+                self.hold(T_oh, upright=True)
+            retreat = self._place(T_i, T_oh, q, ups, backs, seed + 2 * i, add, lap, link, last, content)
+            if last:
+                return
+            add("approach", retreat[::-1].copy(), False, False)
+            self.hold(T_oh, upright="pour" in steps[i + 1 :])
+            T_grasp = T_i @ T_oh
+            lift = self._line("lift", retreat[0], T_grasp, [up @ T_grasp for up in ups])
+            if lift is None:
+                raise _Fail("no_ik_lift")
+            add("lift", lift, True, False)
+            q = lift[-1]
 
     def _pour(
         self,
@@ -671,12 +717,13 @@ class TaskPlanner:
         add: Callable[[str, np.ndarray, bool, bool], None],
         lap: Callable[[str], float],
         last: bool = True,
+        link: str = "transport",
     ) -> np.ndarray:
         """Carry the held object upright above the receiver, tilt it into ``T_g`` and back, go home.
 
         ``last``: the pour ends the task (the way home follows); else the plan goes on from the
-        configuration the untilt ends in, which is returned. OMPL seeds ``seed + 1`` (transport)
-        and ``seed + 2`` (home).
+        configuration the untilt ends in, which is returned. ``link`` names the planned segment
+        to the pre-pour configuration. OMPL seeds ``seed + 1`` (it) and ``seed + 2`` (home).
         """
         w = self.world
         if w.receiver_model is None:
@@ -711,8 +758,8 @@ class TaskPlanner:
             raise _Fail("no_ik_goal" if goals.shape[0] == 0 else "no_ik_tilt")
         lap("choose_goal")
         self.hold(T_oh, upright=True)
-        transport, planned = self._link("transport", q_lift, tilt[0], seed + 1)
-        add("transport", transport, True, planned)
+        transport, planned = self._link(link, q_lift, tilt[0], seed + 1)
+        add(link, transport, True, planned)
         self.hold(T_oh)
         add("tilt", tilt, True, False)
         add("untilt", tilt[::-1].copy(), True, False)

@@ -75,8 +75,7 @@ _SLIP_PHASES = ("lift", "transport", "pour", "carry")  # held phases where the g
 _DROP_PHASES = (*_SLIP_PHASES, "home")  # held phases where the object must not leave the hand
 _SETTLE_S = 0.3  # rest of the scene before the arm moves [s]
 _TASKS = ("pick_place", "pour", "multi_step")
-_PLACING = ("pick_place", "multi_step")  # tasks that end with the object put down
-_POURING = ("pour", "multi_step")  # tasks that pour (their verdict needs the particles poured)
+_POURING = ("pour", "multi_step")  # tasks that may pour (with particles, their verdict needs them poured)
 
 
 class SegmentLike(Protocol):
@@ -492,6 +491,7 @@ def execute(
     *,
     T_world_fixture: npt.ArrayLike | None = None,
     T_world_receiver: npt.ArrayLike | None = None,
+    T_world_put_downs: Sequence[npt.ArrayLike] = (),
     dwell_s: Mapping[str, float] | None = None,
     recorder: Callable[[mujoco.MjData], None] | None = None,
 ) -> Execution:
@@ -513,6 +513,11 @@ def execute(
             contact settings are those compiled into ``pm``.
         T_world_fixture: Fixture pose, if the world has one.
         T_world_receiver: Receiver pose (pouring).
+        T_world_put_downs: Object poses where the plan releases the object, in order (a
+            multi-step task that puts it down and grasps it again): before each regrasp the object
+            must come to rest there, upright and within the place thresholds (else
+            ``exec_tipped`` / ``exec_place_offset`` in phase ``settle``). The last release is
+            judged against ``T_world_goal``.
         dwell_s: Extra time [s] the arm holds still at the end of the named segments (e.g.
             ``{"lift": 2.0}`` holds the lifted object for 2 s); pouring always dwells
             ``cfg.pour_dwell_s`` at the pouring pose.
@@ -533,8 +538,9 @@ def execute(
         raise ConfigError(f"task must be one of {', '.join(_TASKS)}, got {task!r}")
     if not segments:
         raise ConfigError("nothing to execute: the plan has no segments")
-    if task in _PLACING and T_world_goal is None:
-        raise ConfigError(f"a {task} execution needs the pose the object is put down at")
+    placing = task == "pick_place" or (not segments[-1].held and any(s.held for s in segments))
+    if placing and T_world_goal is None:
+        raise ConfigError(f"a {task} execution that puts the object down needs the pose it goes to")
     pre = np.asarray(preshape, dtype=float).reshape(6)
     T_s = spatial.validate_T(T_world_start, "T_world_start")
     T_ho_planned = spatial.inv_T(spatial.validate_T(T_object_hand, "T_object_hand"))
@@ -550,11 +556,20 @@ def execute(
     held = False
     names = [s.name for s in segments]
     dwell_after = "tilt" if "tilt" in names else "transport"
+    pours = task == "pour" or "tilt" in names
+    releases = 0
     try:
         run.begin("approach")
         run.wait(_SETTLE_S)
         run.T_start = object_pose(pm)
         for seg in segments:
+            if not held and not seg.held and releases and seg.name == "approach" and run.phase != "approach":
+                # A regrasp: the put-down before it is judged where the object came to rest.
+                run.begin("settle")
+                run.wait_rest()
+                if reason := _place_checks(run, T_world_put_downs[releases - 1])[2]:
+                    raise _Failed(reason)
+                run.T_start = object_pose(pm)
             if seg.held and not held:
                 run.begin("close")
                 run.close(pre)
@@ -568,6 +583,7 @@ def execute(
                 run.open(pre)
                 run.T_hand_object = None
                 held = False
+                releases += 1
             phase = PHASE_OF_SEGMENT.get(seg.name, seg.name)
             if run.slip_reason and phase not in _SLIP_PHASES:
                 raise _Failed(run.slip_reason)  # the held phases are over: the grasp slipped
@@ -582,7 +598,7 @@ def execute(
             run.follow(np.asarray(seg.path, dtype=float))
             if dwell_s and dwell_s.get(seg.name, 0.0) > 0:
                 run.wait(float(dwell_s[seg.name]))
-            if task in _POURING and seg.name == dwell_after:
+            if pours and seg.name == dwell_after:
                 if run.phase != "pour":
                     run.begin("pour")
                 run.pouring = True
@@ -590,7 +606,7 @@ def execute(
         if run.slip_reason:
             raise _Failed(run.slip_reason)
         run.begin("settle")
-        if task in _PLACING:
+        if placing:
             run.wait_rest()
         else:
             run.wait(cfg.particle_settle_s)
@@ -600,13 +616,27 @@ def execute(
     pm.model.opt.noslip_iterations = cfg.noslip_iterations
     run.end()
     return _verdict(
-        run, task, T_world_goal, T_world_receiver, reason, failed_phase, time.perf_counter() - wall0
+        run, task, placing, T_world_goal, T_world_receiver, reason, failed_phase, time.perf_counter() - wall0
     )
+
+
+def _place_checks(run: _Run, T_world_goal: npt.ArrayLike) -> tuple[float, float, str]:
+    """``(place_error_m, tilt_deg, reason)`` of the released object against its goal pose now."""
+    T_obj, T_g = object_pose(run.pm), np.asarray(T_world_goal, dtype=float)
+    place_err = float(np.linalg.norm(T_obj[:3, 3] - T_g[:3, 3]))
+    tilt = _axis_angle_deg(T_obj[:3, 2], T_g[:3, 2])
+    reason = (
+        checks.tipped(tilt, run.cfg)
+        or checks.placed_offset(place_err, run.cfg)
+        or checks.touching_after_release(run.touching(run.is_hand))
+    )
+    return place_err, tilt, reason
 
 
 def _verdict(
     run: _Run,
     task: str,
+    placing: bool,
     T_world_goal: npt.ArrayLike | None,
     T_world_receiver: npt.ArrayLike | None,
     reason: str,
@@ -619,15 +649,8 @@ def _verdict(
     poured = spilled = sp_t = sp_p = nan
     T_obj = object_pose(pm)
     place_reason = ""
-    if task in _PLACING and T_world_goal is not None and not reason:
-        T_g = np.asarray(T_world_goal, dtype=float)
-        place_err = float(np.linalg.norm(T_obj[:3, 3] - T_g[:3, 3]))
-        tilt = _axis_angle_deg(T_obj[:3, 2], T_g[:3, 2])
-        place_reason = (
-            checks.tipped(tilt, cfg)
-            or checks.placed_offset(place_err, cfg)
-            or checks.touching_after_release(run.touching(run.is_hand))
-        )
+    if placing and T_world_goal is not None and not reason:
+        place_err, tilt, place_reason = _place_checks(run, T_world_goal)
     if pm.n_particles:
         P = particle_positions(pm)
         in_rec = np.zeros(pm.n_particles, dtype=bool)

@@ -11,14 +11,12 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from graspbench.errors import ConfigError, UnknownNameError
-from graspbench.vocabulary import ROLE_OF_TASK_OBJECT, TASKS, VARIANTS
+from graspbench.tasks.multi_step import steps_of
+from graspbench.vocabulary import ROLE_OF_TASK_OBJECT, STEP_SEPARATOR, TASKS, VARIANTS
 from graspbench.world.catalog import PathLike, list_objects, load_object, objects_with_role
 from graspbench.world.objects import ObjectModel
 
-__all__ = ["TASKS_WITH_RECEIVER", "objects_with_role", "role_object", "validate_condition"]
-
-TASKS_WITH_RECEIVER: tuple[str, ...] = ("pour", "multi_step")
-"""Tasks whose conditions name a receiver (every multi-step variant pours)."""
+__all__ = ["object_role", "objects_with_role", "role_object", "takes_receiver", "validate_condition"]
 
 _ROLE_KIND = {"pick_place": "pick-and-place object", "poured": "poured object", "receiver": "receiver"}
 """How an error message names an object lacking a role."""
@@ -65,11 +63,12 @@ def validate_condition(
 
     Args:
         task: One of :data:`~graspbench.vocabulary.TASKS`.
-        variant: One of the task's :data:`~graspbench.vocabulary.VARIANTS`.
+        variant: One of the task's :data:`~graspbench.vocabulary.VARIANTS` (a multi-step task:
+            any steps :func:`~graspbench.tasks.multi_step.steps_of` accepts).
         object: Manipulated object; its ``roles`` must hold the task's role
             (:data:`~graspbench.vocabulary.ROLE_OF_TASK_OBJECT`).
-        receiver: Receiving object of a pouring or multi-step task (its ``roles`` must hold
-            ``receiver``); ``None`` for pick-and-place.
+        receiver: Receiving object of a task that pours (its ``roles`` must hold ``receiver``);
+            ``None`` otherwise (:func:`takes_receiver`).
         object_dirs: Further folders of object YAMLs.
 
     Raises:
@@ -79,12 +78,26 @@ def validate_condition(
     dirs = tuple(object_dirs)
     if task not in TASKS:
         raise UnknownNameError("task", task, TASKS)
-    if variant not in VARIANTS[task]:
+    if task == "multi_step":
+        steps_of(variant)
+    elif variant not in VARIANTS[task]:
         raise UnknownNameError(f"{task} variant", variant, VARIANTS[task])
-    role_object(object, ROLE_OF_TASK_OBJECT[task], dirs)
-    if task in TASKS_WITH_RECEIVER:
+    role_object(object, object_role(task, variant), dirs)
+    if takes_receiver(task, variant):
         if receiver is None:
             raise UnknownNameError("receiver", receiver, objects_with_role("receiver", dirs))
         role_object(receiver, "receiver", dirs, kind="receiver")
     elif receiver is not None:
-        raise ConfigError(f"a {task} trial takes no receiver, got {receiver!r}")
+        raise ConfigError(f"a {task}/{variant} trial takes no receiver, got {receiver!r}")
+
+
+def takes_receiver(task: str, variant: str) -> bool:
+    """Whether a condition names a receiver: pouring, and multi-step tasks with a pour step."""
+    return task == "pour" or (task == "multi_step" and "pour" in variant.split(STEP_SEPARATOR))
+
+
+def object_role(task: str, variant: str) -> str:
+    """The role the manipulated object needs: a multi-step task without a pour picks and places."""
+    if task == "multi_step" and not takes_receiver(task, variant):
+        return "pick_place"
+    return ROLE_OF_TASK_OBJECT[task]
