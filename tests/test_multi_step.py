@@ -307,6 +307,12 @@ def _experiment(tmp_path: Path, study: dict[str, Any], selections: list[str] | N
     return _compose("+experiment=mine", config_dir=conf)
 
 
+def test_the_box_pour_place_experiment_composes() -> None:
+    study = study_from_config(_compose("+experiment=box_pour_place"))
+    assert study.settings.selections == ("start", "goal_1", "goal_2", "goal_3", "avg", "worst", "random")
+    assert {k.variant for k in study.keys} == {"on_box+pour+on_table"} and len(study.keys) == 750
+
+
 def test_a_user_composes_a_task_in_yaml(tmp_path: Path) -> None:
     study = {
         "task": "multi_step",
