@@ -427,3 +427,14 @@ def test_a_regrasp_judges_the_put_down_before_it() -> None:
         st.preshape, T_world_fixture=st.T_world_fixture, T_world_put_downs=(off, st.put_downs[1]),
     )  # fmt: skip
     assert not ex.success and ex.failure_reason == "exec_place_offset" and ex.failed_phase == "settle"
+
+
+def test_a_multi_step_trial_is_recorded_for_its_replay_with_its_study_verdict() -> None:
+    from graspbench.viz.replay import record_trial
+
+    rec = record_trial(PHYSICS, REGRASP_KEY, "avg")
+    row = next(r for r in run_trial(dataclasses.replace(PHYSICS, selections=("avg",)), REGRASP_KEY))
+    assert rec.execution.success == row["exec_success"] is True
+    assert rec.execution.place_error_m == row["place_error_m"]
+    assert "placed" in rec.summary() and "poured" not in rec.summary()
+    assert rec.qpos.shape[0] == rec.time_s.size > 100

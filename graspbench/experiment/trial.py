@@ -20,7 +20,7 @@ import dataclasses
 import json
 import time
 import zlib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -585,7 +585,12 @@ def physics_model(settings: StudySettings, key: TrialKey) -> PhysicsModel:
 
 
 def execute_plan(
-    pm: PhysicsModel, task: str, outcome: Outcome, state: PlanState, cfg: ExecConfig | None = None
+    pm: PhysicsModel,
+    task: str,
+    outcome: Outcome,
+    state: PlanState,
+    cfg: ExecConfig | None = None,
+    recorder: Callable[[Any], None] | None = None,
 ) -> Execution:
     """Execute a successful plan in physics, in the world state it was planned in.
 
@@ -595,6 +600,8 @@ def execute_plan(
         outcome: A successful plan (its segments are executed in order).
         state: The world the plan was checked in: object start and goal, fixture, receiver, grasp.
         cfg: Thresholds and timing (default: those ``pm`` was built with).
+        recorder: Called with the simulation state after every control interval (e.g. for a
+            replay; see :func:`~graspbench.sim.execute.execute`).
 
     Returns:
         The executed verdict (:class:`~graspbench.sim.execute.Execution`).
@@ -616,6 +623,7 @@ def execute_plan(
         T_world_fixture=state.T_world_fixture,
         T_world_receiver=state.T_world_receiver,
         T_world_put_downs=state.put_downs,
+        recorder=recorder,
     )
 
 

@@ -95,9 +95,17 @@ class Recording:
         head += f", {self.selection} grasp {self.grasp_id}"
         if not ex.success:
             return f"{head}: executed {ex.failure_reason} in {ex.failed_phase}"
-        if k.task == "pour":
-            return f"{head}: executed success, {100 * ex.poured_fraction:.0f} % poured"
-        return f"{head}: executed success, placed {1000 * ex.place_error_m:.0f} mm from the goal"
+        return f"{head}: executed success, {', '.join(verdict_figures(ex))}"
+
+
+def verdict_figures(ex: Execution) -> list[str]:
+    """The main figures of a successful execution: the share poured and where the object was left."""
+    out = []
+    if math.isfinite(ex.poured_fraction):
+        out.append(f"{100 * ex.poured_fraction:.0f} % poured")
+    if math.isfinite(ex.place_error_m):
+        out.append(f"placed {1000 * ex.place_error_m:.0f} mm from the goal, tilted {ex.tilt_deg:.0f}°")
+    return out
 
 
 def _failed_plans_message(key: TrialKey, why: str, planned: list[str]) -> str:
@@ -129,12 +137,11 @@ def record_trial(settings: StudySettings, key: TrialKey, selection: str) -> Reco
             plan failed (the message names the selections whose plan succeeded).
     """
     from graspbench import metric
-    from graspbench.experiment.trial import physics_model, trial_result
+    from graspbench.experiment.trial import execute_plan, physics_model, trial_result
     from graspbench.sim.config import ExecConfig
-    from graspbench.sim.execute import execute
 
-    if selection not in metric.selection_rules():
-        raise UnknownNameError("selection", selection, metric.selection_rules())
+    if not metric.is_selection_rule(selection):
+        raise UnknownNameError("selection", selection, [*metric.selection_rules(), "goal_<k>"])
     if selection not in settings.selections:
         settings = dataclasses.replace(settings, selections=(*settings.selections, selection))
     result = trial_result(dataclasses.replace(settings, execute=None), key)  # plans only
@@ -159,20 +166,9 @@ def record_trial(settings: StudySettings, key: TrialKey, selection: str) -> Reco
         states.append(d.qpos.copy())
 
     st = chosen.state
-    target = st.T_world_receiver if key.task == "pour" else st.T_world_goal
+    target = st.T_world_receiver if key.task == "pour" else st.T_world_final
     focus = st.T_world_start[:3, 3] if target is None else 0.5 * (st.T_world_start[:3, 3] + target[:3, 3])
-    ex = execute(
-        pm,
-        chosen.outcome.segments,
-        key.task,
-        st.T_world_start,
-        st.T_world_goal,
-        st.T_object_hand,
-        st.preshape,
-        T_world_fixture=st.T_world_fixture,
-        T_world_receiver=st.T_world_receiver,
-        recorder=keep,
-    )
+    ex = execute_plan(pm, key.task, chosen.outcome, st, recorder=keep)
     return Recording(
         key=key,
         selection=selection,

@@ -21,7 +21,7 @@ import numpy as np
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.fileio import atomic_write
 from graspbench.viz.render import _renderer, save_png
-from graspbench.viz.replay import Recording, pose_state, replay_frames
+from graspbench.viz.replay import Recording, pose_state, replay_frames, verdict_figures
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -178,10 +178,7 @@ def title_lines(rec: Recording, speed: float = 1.0) -> list[str]:
     ]
     if ex.success:
         lines.append("executed in physics: success")
-        if k.task == "pour":
-            lines.append(f"{100 * ex.poured_fraction:.0f} % of the content poured")
-        else:
-            lines.append(f"placed {1000 * ex.place_error_m:.0f} mm from the goal, tilted {ex.tilt_deg:.0f}°")
+        lines += verdict_figures(ex)
     else:
         lines.append(f"executed in physics: {ex.failure_reason} ({ex.failed_phase})")
     if speed != 1.0:
