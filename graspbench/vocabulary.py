@@ -50,6 +50,12 @@ In a multi-step task ``goal`` is the first goal state and ``avg`` averages over 
 GOAL_STATE_PREFIX = "goal_"
 """``goal_<k>`` (k = 1, 2, ...) ranks by m_ag at the k-th goal state of a task (``goal_1`` is ``goal``)."""
 
+SELECTION_ORDER: tuple[str, ...] = (
+    SELECTIONS[:2] + tuple(f"{GOAL_STATE_PREFIX}{k}" for k in range(1, 10)) + SELECTIONS[2:]
+)
+"""Order of selections in records and tables: start, goal, the ``goal_<k>`` of multi-step tasks,
+avg, worst, random (user rules after them, by name)."""
+
 
 def goal_state_of(selection: str) -> int | None:
     """k of a ``goal_<k>`` selection (k >= 1), else ``None``."""

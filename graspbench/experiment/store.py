@@ -41,7 +41,7 @@ from graspbench.vocabulary import (
     KEY_COLUMNS,
     LEGACY_COLUMNS,
     RECORD_COLUMNS,
-    SELECTIONS,
+    SELECTION_ORDER,
     columns_of_dtype,
 )
 
@@ -49,9 +49,6 @@ try:  # POSIX advisory locks keep two writers out of one folder; elsewhere the l
     import fcntl
 except ImportError:  # pragma: no cover - non-POSIX
     fcntl = None  # type: ignore[assignment]
-
-SELECTION_ORDER: tuple[str, ...] = SELECTIONS
-"""Order of the selections within a trial in :meth:`RecordStore.frame`; other names sort after them."""
 
 _STRING_COLUMNS = columns_of_dtype("str")
 _INT_COLUMNS = columns_of_dtype("int")

@@ -469,7 +469,8 @@ class PlanState:
         preshape: (n_hand,) finger preshape of the grasp [rad].
         later_goals: (4, 4) object poses at the guesses of the further goal states of a
             multi-step task, in step order (empty for a two-step task).
-        steps: The goal steps of a multi-step task (empty for a two-step task).
+        steps: The task's goal steps, one per goal (a two-step task: its variant, ``on_table`` ...
+            or ``pour``; empty: a single goal put down, as pick-and-place).
     """
 
     T_world_start: np.ndarray
@@ -488,14 +489,13 @@ class PlanState:
 
     @property
     def put_downs(self) -> tuple[np.ndarray, ...]:
-        """(4, 4) object poses where the plan releases the object, in order (a two-step task: its
-        goal; a multi-step task: the goals of its put-down steps; none without goals)."""
+        """(4, 4) object poses where the plan releases the object, in order: the goals of the
+        put-down steps (none for a pour, none without goals)."""
         if self.T_world_goal is None:
             return ()
         goals = (self.T_world_goal, *self.later_goals)
-        if not self.steps:
-            return (self.T_world_goal,)
-        return tuple(T for step, T in zip(self.steps, goals, strict=True) if step in PLACE_STEPS)
+        steps = self.steps or ("on_table",)
+        return tuple(T for step, T in zip(steps, goals, strict=True) if step in PLACE_STEPS)
 
     def apply(self, world: World, outcome: Outcome, segment: int) -> None:
         """Put ``world`` in the state segment ``segment`` of ``outcome`` was checked in.
@@ -538,7 +538,7 @@ def plan_grasp(
         T_object_hand=b.T_object_hand[g],
         preshape=b.preshapes[g],
         later_goals=() if goals is None else goals[1:],
-        steps=instance.steps,
+        steps=instance.steps or (key.variant,),
     )
     b.world.set_fixture_pose(state.T_world_fixture)
     b.world.set_receiver_pose(state.T_world_receiver)
@@ -552,7 +552,7 @@ def plan_grasp(
             ranking.start.solutions(g),
             seed=plan_seed(key, g),
             later_goals=state.later_goals,
-            steps=state.steps,
+            steps=instance.steps,
         )
     return outcome, state
 

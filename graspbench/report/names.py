@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from graspbench.vocabulary import ALL_VARIANTS, GOAL_STATE_PREFIX, SELECTIONS, TASKS
+from graspbench.vocabulary import ALL_VARIANTS, SELECTION_ORDER, TASKS
 
 PICK_PLACE_OBJECTS: tuple[str, ...] = (
     "master_chef_can",
@@ -51,12 +51,6 @@ DISPLAY_NAMES: dict[str, str] = {
     "random": "Random",
 }
 """The paper's spelling of objects, receivers and selections."""
-
-SELECTION_ORDER: tuple[str, ...] = (
-    SELECTIONS[:2] + tuple(f"{GOAL_STATE_PREFIX}{k}" for k in range(1, 10)) + SELECTIONS[2:]
-)
-"""Order of selections in tables: start, goal, the ``goal_<k>`` of multi-step tasks, avg, worst,
-random (user rules after them, by name)."""
 
 DASH = "\u2013"
 """En dash (U+2013) between the ends of a printed range, as in a Wilson interval."""
