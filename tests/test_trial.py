@@ -505,3 +505,41 @@ def test_a_hand_goal_trial_places_the_hand_and_lets_the_grasp_place_the_object()
     rows = rows_of(r)
     assert any(row["plan_success"] for row in rows)
     assert _strip(run_trial(HAND_GOAL, HAND_KEY)) == _strip(rows)
+
+
+# ---------------------------------------------------------------------------- goal retries
+def test_goal_retries_plan_a_grasp_that_failed_at_its_goal_with_its_next_feasible_guess() -> None:
+    key = TrialKey("pour", "pour", "pringles", "red_cup", 0, 0)
+    retry = dataclasses.replace(SETTINGS, planner=PlannerConfig(time_limit_s=10.0, goal_retries=3))
+    once, again = trial_result(SETTINGS, key), trial_result(retry, key)
+    assert once.ranking is not None and again.ranking is not None
+    np.testing.assert_array_equal(once.ranking.m_a_goal, again.ranking.m_a_goal)  # the ranking is the same
+    saved = 0
+    for a, b in zip(once.selections, again.selections, strict=True):
+        assert a.grasp_id == b.grasp_id and a.outcome is not None and b.outcome is not None
+        assert a.state is not None and b.state is not None
+        if a.outcome.success:  # nothing to retry: the same plan
+            assert b.outcome.n_checks == a.outcome.n_checks and b.outcome.success
+            continue
+        assert a.outcome.failure_reason == "no_ik_tilt"
+        assert b.outcome.n_checks > a.outcome.n_checks
+
+        def runs(o: Any, n: int) -> list[dict[str, Any]]:
+            return [{k: v for k, v in r.items() if k != "time_s"} for r in o.ompl_runs[:n]]
+
+        assert runs(b.outcome, len(a.outcome.ompl_runs)) == runs(a.outcome, len(a.outcome.ompl_runs))
+        if b.outcome.success:
+            saved += 1
+            inst = again.instance
+            assert inst is not None
+            k = next(i for i, T in enumerate(inst.goal_options) if np.array_equal(T, b.state.T_world_goal))
+            assert k > again.ranking.goal_index[b.grasp_id]  # a later guess than the ranking's
+    assert saved >= 3
+    rows = {r["selection"]: r for r in rows_of(again)}
+    assert all(rows[s.selection]["m_a_goal"] == once.ranking.m_a_goal[s.grasp_id] for s in again.selections)
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5])
+def test_goal_retries_must_be_a_non_negative_integer(bad: float) -> None:
+    with pytest.raises(ConfigError, match=r"planner\.goal_retries"):
+        PlannerConfig(goal_retries=bad)  # type: ignore[arg-type]

@@ -21,3 +21,4 @@ transport_cone_deg: 30.0   # pouring: the object's axis stays this close to vert
 prepour_tilt_deg: 25.0     # pouring: axis angle from vertical where the transport ends and the tilt begins [deg]
 tilt_clearance_m: 0.01     # pouring: object and hand stay this high over the receiver's rim and the table while tilting [m]
 return_home: true
+goal_retries: 0            # plans of a two-step task failing at the goal try the grasp's next feasible goal guess this often (0: the paper's one guess)

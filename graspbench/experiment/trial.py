@@ -33,7 +33,7 @@ from graspbench.experiment.key import TrialKey
 from graspbench.experiment.settings import StudySettings
 from graspbench.grasps import Grasp, generate_grasps
 from graspbench.metric_arm import ArmMetric, arm_metric, first_feasible_pose
-from graspbench.planning.pipeline import Outcome, TaskPlanner, home_configuration
+from graspbench.planning.pipeline import GOAL_FAILURES, Outcome, TaskPlanner, home_configuration
 from graspbench.robot.arm import Arm, load_arm
 from graspbench.robot.ik_srs import psi_grid
 from graspbench.sim.config import ExecConfig
@@ -554,7 +554,76 @@ def plan_grasp(
             later_goals=state.later_goals,
             steps=instance.steps,
         )
+    retries = b.planner.cfg.goal_retries
+    if retries and not outcome.success and not instance.steps and instance.goal_frame == "object":
+        return _retry_goals(b, key, instance, ranking, g, outcome, state, retries)
     return outcome, state
+
+
+def _retry_goals(
+    b: Bench,
+    key: TrialKey,
+    instance: TaskInstance,
+    ranking: Ranking,
+    g: int,
+    outcome: Outcome,
+    state: PlanState,
+    retries: int,
+) -> tuple[Outcome, PlanState]:
+    """Plan a grasp that failed at its goal again, with its next feasible goal guesses.
+
+    ``planner.goal_retries`` times at most, each retry takes the next option after the last one
+    tried at which the grasp has a collision-free IK solution (the planner's ψ grid). The outcome
+    returned is the last plan's, with the time, checks and OMPL runs of every attempt and of the
+    search for the guesses.
+    """
+    opts, k = instance.goal_options, int(ranking.goal_index[g])
+    tried, t_search, n_search = [outcome], 0.0, 0
+    for _ in range(retries):
+        if tried[-1].failure_reason not in GOAL_FAILURES or k < 0 or k + 1 >= opts.shape[0]:
+            break
+        t0, n0 = time.perf_counter(), b.checker.n_checks
+        with b.checker.labelled("planning"), b.checker.prefiltering():
+            idx, _ = first_feasible_pose(
+                b.arm,
+                b.checker,
+                opts[k + 1 :],
+                b.T_object_hand[g : g + 1],
+                b.preshapes[g : g + 1],
+                b.planner.psi,
+            )
+        t_search, n_search = t_search + time.perf_counter() - t0, n_search + b.checker.n_checks - n0
+        if idx[0] < 0:
+            break
+        k += 1 + int(idx[0])
+        state = dataclasses.replace(state, T_world_goal=opts[k])
+        with b.checker.labelled("planning"):
+            tried.append(
+                b.planner.plan_task(
+                    key.task,
+                    state.T_world_start,
+                    state.T_world_goal,
+                    state.T_object_hand,
+                    state.preshape,
+                    ranking.start.solutions(g),
+                    seed=plan_seed(key, g),
+                )
+            )
+        if tried[-1].success:
+            break
+    last = tried[-1]
+    times: dict[str, float] = {"choose_goal": t_search} if t_search else {}
+    for o in tried:
+        for name, t in o.segment_times_s.items():
+            times[name] = times.get(name, 0.0) + t
+    merged = dataclasses.replace(
+        last,
+        plan_time_s=sum(o.plan_time_s for o in tried) + t_search,
+        segment_times_s=times,
+        n_checks=sum(o.n_checks for o in tried) + n_search,
+        ompl_runs=tuple(r for o in tried for r in o.ompl_runs),
+    )
+    return merged, state
 
 
 # ---------------------------------------------------------------------------- execution

@@ -59,6 +59,11 @@ class PlannerConfig:
         tilt_clearance_m: Height [m] of the poured object over the receiver's rim and over the
             table while it tilts into the pouring pose (:func:`~graspbench.tasks.pour.tilt_path`).
         return_home: Plan the final motion back to the home configuration.
+        goal_retries: When the plan of a two-step task fails at its goal (``no_ik_goal``,
+            ``no_ik_preplace``, ``no_ik_retreat``, ``no_ik_tilt``), plan the same grasp again with
+            its next feasible goal guess (the next option, in the guesses' order, at which it has a
+            collision-free IK solution), up to this many more times. 0: the paper's protocol, one
+            goal guess per grasp.
     """
 
     name: str = "RRTConnect"
@@ -84,6 +89,7 @@ class PlannerConfig:
     prepour_tilt_deg: float = 25.0
     tilt_clearance_m: float = 0.01
     return_home: bool = True
+    goal_retries: int = 0
 
     def __post_init__(self) -> None:
         planners = known_planners()
@@ -116,6 +122,8 @@ class PlannerConfig:
             raise ConfigError(f"planner.simplify_checks must be non-negative, got {self.simplify_checks}")
         if self.max_goal_configs <= 0:
             raise ConfigError(f"planner.max_goal_configs must be positive, got {self.max_goal_configs}")
+        if int(self.goal_retries) != self.goal_retries or self.goal_retries < 0:
+            raise ConfigError(f"planner.goal_retries must be a non-negative integer, got {self.goal_retries}")
 
     @property
     def ompl_name(self) -> str:

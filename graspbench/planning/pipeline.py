@@ -54,7 +54,15 @@ from graspbench.tasks.pour import PourGeometry, tilt_path
 from graspbench.vocabulary import SEGMENTS, TASKS, failure_reason
 from graspbench.world.collision import CollisionChecker
 
-__all__ = ["Outcome", "PlannerConfig", "Segment", "TaskPlanner", "hand_path_length", "home_configuration"]
+__all__ = [
+    "GOAL_FAILURES",
+    "Outcome",
+    "PlannerConfig",
+    "Segment",
+    "TaskPlanner",
+    "hand_path_length",
+    "home_configuration",
+]
 
 
 @dataclass(frozen=True)
@@ -773,6 +781,9 @@ class TaskPlanner:
 
 _STAGES = ("no_ik_goal", "no_ik_preplace", "no_ik_retreat")
 """Goal-side failure reasons of pick-and-place, in the order the stages are tried."""
+
+GOAL_FAILURES: tuple[str, ...] = (*_STAGES, "no_ik_tilt")
+"""Failure reasons of a plan at its goal pose (another goal guess of the grasp may plan)."""
 
 
 _HAND_POINT_SPACING = 0.01
