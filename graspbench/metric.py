@@ -427,22 +427,8 @@ def ranking(
 ) -> np.ndarray:
     """The full ordering of the candidate set G (``m_a_start > 0``) produced by a selection rule.
 
-    A two-state task's :func:`state_ranking` (start and one goal).
-
-    Args:
-        rule: A selection rule (:func:`is_selection_rule`; built-ins:
-            :data:`~graspbench.vocabulary.SELECTIONS`).
-        m_a_start: Arm metric at the start pose, ``(N,)``.
-        m_a_goal: Arm metric at the goal (guess), ``(N,)``; zeros allowed (the grasp ranks low).
-        m_g: Grasp metric, ``(N,)`` [m].
-        rng: Random generator, required by ``'random'``.
-
-    Returns:
-        Grasp indices within G, best first (empty if G is empty).
-
-    Raises:
-        UnknownNameError: for an unknown rule.
-        ConfigError: for invalid inputs, or a rule returning indices outside G.
+    :func:`state_ranking` of a two-state task (its returns and errors), with m_a at the start
+    ``(N,)`` and at the goal guess ``(N,)`` (zeros allowed: the grasp ranks low).
     """
     s = _metric_vector(m_a_start, "m_a_start", non_negative=True)
     e = _metric_vector(m_a_goal, "m_a_goal", non_negative=True)

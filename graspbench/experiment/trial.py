@@ -257,10 +257,11 @@ def _region(settings: StudySettings, task: str) -> SamplingRegion:
 
 @dataclass(frozen=True, eq=False)
 class GoalGuess:
-    """Every grasp's guess of one further goal state of a multi-step task.
+    """Every grasp's guess of one goal state.
 
     Attributes:
-        index: (G,) index of each grasp's guess in the state's options (-1: none).
+        index: (G,) index of each grasp's guess in the state's options (-1: none; always -1
+            outside the candidate set G).
         m_a: (G,) m_a at each grasp's guess (0: none).
         T_world: (G, 4, 4) object pose at each grasp's guess (NaN: none).
     """
@@ -276,24 +277,37 @@ class Ranking:
 
     Attributes:
         start: m_a of every grasp at the start pose, with its collision-free IK solutions.
-        goal_index: (G,) index of each grasp's goal guess in the instance's ``goal_options``
-            (-1: none; always -1 outside the candidate set G).
-        m_a_goal: (G,) m_a at each grasp's goal guess (0: none).
+        goals: The guesses of each goal state, in step order (one for a two-step task).
         m_g: (G,) grasp metric [m].
         time_start_s: Wall time of m_a at the start [s].
-        time_goal_s: Wall time of the goal guesses [s] (of every goal state).
-        T_world_goal: (G, 4, 4) object pose at each grasp's goal guess (NaN: none).
-        later: The guesses of each further goal state of a multi-step task, in step order.
+        time_goal_s: Wall time of the goal guesses of every goal state [s].
     """
 
     start: ArmMetric
-    goal_index: np.ndarray
-    m_a_goal: np.ndarray
+    goals: tuple[GoalGuess, ...]
     m_g: np.ndarray
     time_start_s: float
     time_goal_s: float
-    T_world_goal: np.ndarray
-    later: tuple[GoalGuess, ...] = ()
+
+    @property
+    def goal_index(self) -> np.ndarray:
+        """(G,) index of each grasp's (first) goal guess in the instance's ``goal_options`` (-1: none)."""
+        return self.goals[0].index
+
+    @property
+    def m_a_goal(self) -> np.ndarray:
+        """(G,) m_a at each grasp's (first) goal guess (0: none)."""
+        return self.goals[0].m_a
+
+    @property
+    def T_world_goal(self) -> np.ndarray:
+        """(G, 4, 4) object pose at each grasp's (first) goal guess (NaN: none)."""
+        return self.goals[0].T_world
+
+    @property
+    def later(self) -> tuple[GoalGuess, ...]:
+        """The guesses of the further goal states of a multi-step task."""
+        return self.goals[1:]
 
     def goal_pose(self, grasp_id: int) -> np.ndarray | None:
         """(4, 4) object pose at a grasp's (first) goal guess, ``None`` if it has none."""
@@ -303,19 +317,18 @@ class Ranking:
     def goal_poses(self, grasp_id: int) -> tuple[np.ndarray, ...] | None:
         """(4, 4) object poses at a grasp's guess of every goal state, ``None`` if one is missing."""
         g = int(grasp_id)
-        first = self.goal_pose(g)
-        if first is None or any(x.index[g] < 0 for x in self.later):
+        if any(x.index[g] < 0 for x in self.goals):
             return None
-        return (first, *(x.T_world[g] for x in self.later))
+        return tuple(x.T_world[g] for x in self.goals)
 
     @property
     def m_a_states(self) -> np.ndarray:
         """(S, G) m_a at the start and at every goal state's guess."""
-        return np.stack([self.start.m_a, self.m_a_goal, *(x.m_a for x in self.later)])
+        return np.stack([self.start.m_a, *(x.m_a for x in self.goals)])
 
     def m_a_goals(self, grasp_id: int) -> list[int]:
         """m_a of a grasp at its guess of every goal state, in step order."""
-        return [int(v) for v in self.m_a_states[1:, int(grasp_id)]]
+        return [int(x.m_a[int(grasp_id)]) for x in self.goals]
 
     @property
     def m_a_start(self) -> np.ndarray:
@@ -346,11 +359,14 @@ def rank_instance(
     psi_exist = psi_grid(np.deg2rad(settings.metric.exist_psi_step_deg))
     w.set_fixture_pose(instance.T_world_fixture)
     w.set_receiver_pose(instance.T_world_receiver)
-    options = instance.goal_options
-    if instance.goal_frame == "object":
-        options = options[[not w.object_collides(T) for T in options]]
-        if options.shape[0] == 0:
-            return None
+    # Each goal state's object poses lose those where the object collides; hand frames stay as drawn.
+    kept: list[np.ndarray] = []
+    for k, options in enumerate((instance.goal_options, *instance.later_goal_options)):
+        if k > 0 or instance.goal_frame == "object":
+            options = options[[not w.object_collides(T) for T in options]]
+            if options.shape[0] == 0:
+                return None
+        kept.append(options)
     T_s = instance.T_world_start
     w.set_object_pose(T_s)
     t0 = time.perf_counter()
@@ -362,45 +378,29 @@ def rank_instance(
         return None
     t0 = time.perf_counter()
     n = len(b.grasps)
-    goal_index = np.full(n, -1, dtype=int)
-    m_a_goal = np.zeros(n, dtype=int)
     gi = np.nonzero(G)[0]
-    usable = None
-    if instance.goal_frame == "hand":
-        options, usable = _hand_goal_options(settings, b, instance, gi)
-    with b.checker.labelled("goal guesses"), b.checker.prefiltering():
-        idx, mg = first_feasible_pose(
-            b.arm, b.checker, options, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist, usable
-        )
-    goal_index[gi], m_a_goal[gi] = idx, mg
-    T_goal = np.full((n, 4, 4), np.nan)
-    found = idx >= 0
-    T_goal[gi[found]] = options[idx[found]] if options.ndim == 3 else options[found, idx[found]]
-    later: list[GoalGuess] = []
-    later_options: list[np.ndarray] = []
-    for opts in instance.later_goal_options:  # the further goal states of a multi-step task
-        opts = opts[[not w.object_collides(T) for T in opts]]
-        if opts.shape[0] == 0:
-            return None
-        guess = GoalGuess(np.full(n, -1, dtype=int), np.zeros(n, dtype=int), np.full((n, 4, 4), np.nan))
+    found = np.ones(gi.size, dtype=bool)
+    goals: list[GoalGuess] = []
+    for k, options in enumerate(kept):
+        usable = None
+        if k == 0 and instance.goal_frame == "hand":
+            options, usable = _hand_goal_options(settings, b, instance, gi)
         with b.checker.labelled("goal guesses"), b.checker.prefiltering():
-            k_idx, k_mg = first_feasible_pose(
-                b.arm, b.checker, opts, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist
+            idx, mg = first_feasible_pose(
+                b.arm, b.checker, options, b.T_object_hand[gi], b.preshapes[gi], psi, psi_exist, usable
             )
-        guess.index[gi], guess.m_a[gi] = k_idx, k_mg
-        guess.T_world[gi[k_idx >= 0]] = opts[k_idx[k_idx >= 0]]
-        found &= k_idx >= 0
-        later.append(guess)
-        later_options.append(opts)
+        guess = GoalGuess(np.full(n, -1, dtype=int), np.zeros(n, dtype=int), np.full((n, 4, 4), np.nan))
+        guess.index[gi], guess.m_a[gi] = idx, mg
+        hit = idx >= 0
+        guess.T_world[gi[hit]] = options[idx[hit]] if options.ndim == 3 else options[hit, idx[hit]]
+        found &= hit
+        goals.append(guess)
     t_goal = time.perf_counter() - t0
     w.set_object_pose(T_s)
     if not np.any(found):
         return None  # no grasp reaches every goal state: not a valid instance
-    # The object's own goal options lost those it collides at; hand frames stay as drawn.
-    kept = instance if instance.goal_frame == "hand" else dataclasses.replace(instance, goal_options=options)
-    if later:
-        kept = dataclasses.replace(kept, later_goal_options=tuple(later_options))
-    return kept, Ranking(start, goal_index, m_a_goal, b.m_g, t_start, t_goal, T_goal, tuple(later))
+    kept_instance = dataclasses.replace(instance, goal_options=kept[0], later_goal_options=tuple(kept[1:]))
+    return kept_instance, Ranking(start, tuple(goals), b.m_g, t_start, t_goal)
 
 
 def _hand_goal_options(
@@ -461,41 +461,46 @@ class PlanState:
 
     Attributes:
         T_world_start: (4, 4) object pose at the start (before the grasp is closed).
-        T_world_goal: (4, 4) object pose at the (first) goal guess (placed or pouring), ``None``
-            if the grasp has no guess of some goal state.
+        goals: (4, 4) object poses at the grasp's guess of each goal state (placed or pouring), in
+            step order; empty if the grasp has no guess of some goal state.
         T_world_fixture: (4, 4) pose of the fixture box, ``None`` if absent.
         T_world_receiver: (4, 4) pose of the receiver, ``None`` if absent.
         T_object_hand: (4, 4) the grasp: hand pose in the object frame.
         preshape: (n_hand,) finger preshape of the grasp [rad].
-        later_goals: (4, 4) object poses at the guesses of the further goal states of a
-            multi-step task, in step order (empty for a two-step task).
         steps: The task's goal steps, one per goal (a two-step task: its variant, ``on_table`` ...
-            or ``pour``; empty: a single goal put down, as pick-and-place).
+            or ``pour``).
     """
 
     T_world_start: np.ndarray
-    T_world_goal: np.ndarray | None
+    goals: tuple[np.ndarray, ...]
     T_world_fixture: np.ndarray | None
     T_world_receiver: np.ndarray | None
     T_object_hand: np.ndarray
     preshape: np.ndarray
-    later_goals: tuple[np.ndarray, ...] = ()
-    steps: tuple[str, ...] = ()
+    steps: tuple[str, ...]
+
+    @property
+    def T_world_goal(self) -> np.ndarray | None:
+        """(4, 4) object pose at the first goal state, ``None`` without goals."""
+        return self.goals[0] if self.goals else None
+
+    @property
+    def later_goals(self) -> tuple[np.ndarray, ...]:
+        """(4, 4) object poses at the further goal states of a multi-step task."""
+        return self.goals[1:]
 
     @property
     def T_world_final(self) -> np.ndarray | None:
         """(4, 4) object pose at the last goal state (where it is left), ``None`` without goals."""
-        return self.later_goals[-1] if self.later_goals else self.T_world_goal
+        return self.goals[-1] if self.goals else None
 
     @property
     def put_downs(self) -> tuple[np.ndarray, ...]:
         """(4, 4) object poses where the plan releases the object, in order: the goals of the
         put-down steps (none for a pour, none without goals)."""
-        if self.T_world_goal is None:
+        if not self.goals:
             return ()
-        goals = (self.T_world_goal, *self.later_goals)
-        steps = self.steps or ("on_table",)
-        return tuple(T for step, T in zip(steps, goals, strict=True) if step in PLACE_STEPS)
+        return tuple(T for step, T in zip(self.steps, self.goals, strict=True) if step in PLACE_STEPS)
 
     def apply(self, world: World, outcome: Outcome, segment: int) -> None:
         """Put ``world`` in the state segment ``segment`` of ``outcome`` was checked in.
@@ -529,21 +534,28 @@ def plan_grasp(
         The outcome (segments with joint paths and held flags) and the world state it was checked in.
     """
     g = int(grasp_id)
-    goals = ranking.goal_poses(g)
     state = PlanState(
         T_world_start=instance.T_world_start,
-        T_world_goal=None if goals is None else goals[0],
+        goals=ranking.goal_poses(g) or (),
         T_world_fixture=instance.T_world_fixture,
         T_world_receiver=instance.T_world_receiver,
         T_object_hand=b.T_object_hand[g],
         preshape=b.preshapes[g],
-        later_goals=() if goals is None else goals[1:],
         steps=instance.steps or (key.variant,),
     )
     b.world.set_fixture_pose(state.T_world_fixture)
     b.world.set_receiver_pose(state.T_world_receiver)
+    outcome = _plan(b, key, ranking, g, state)
+    retries = b.planner.cfg.goal_retries
+    if retries and not outcome.success and len(state.steps) == 1 and instance.goal_frame == "object":
+        return _retry_goals(b, key, instance, ranking, g, outcome, state, retries)
+    return outcome, state
+
+
+def _plan(b: Bench, key: TrialKey, ranking: Ranking, g: int, state: PlanState) -> Outcome:
+    """The plan of grasp ``g`` in ``state`` (its goals and steps), seeded by the key and the grasp."""
     with b.checker.labelled("planning"):
-        outcome = b.planner.plan_task(
+        return b.planner.plan_task(
             key.task,
             state.T_world_start,
             state.T_world_goal,
@@ -552,12 +564,8 @@ def plan_grasp(
             ranking.start.solutions(g),
             seed=plan_seed(key, g),
             later_goals=state.later_goals,
-            steps=instance.steps,
+            steps=state.steps,
         )
-    retries = b.planner.cfg.goal_retries
-    if retries and not outcome.success and not instance.steps and instance.goal_frame == "object":
-        return _retry_goals(b, key, instance, ranking, g, outcome, state, retries)
-    return outcome, state
 
 
 def _retry_goals(
@@ -596,28 +604,16 @@ def _retry_goals(
         if idx[0] < 0:
             break
         k += 1 + int(idx[0])
-        state = dataclasses.replace(state, T_world_goal=opts[k])
-        with b.checker.labelled("planning"):
-            tried.append(
-                b.planner.plan_task(
-                    key.task,
-                    state.T_world_start,
-                    state.T_world_goal,
-                    state.T_object_hand,
-                    state.preshape,
-                    ranking.start.solutions(g),
-                    seed=plan_seed(key, g),
-                )
-            )
+        state = dataclasses.replace(state, goals=(opts[k],))
+        tried.append(_plan(b, key, ranking, g, state))
         if tried[-1].success:
             break
-    last = tried[-1]
     times: dict[str, float] = {"choose_goal": t_search} if t_search else {}
     for o in tried:
         for name, t in o.segment_times_s.items():
             times[name] = times.get(name, 0.0) + t
     merged = dataclasses.replace(
-        last,
+        tried[-1],
         plan_time_s=sum(o.plan_time_s for o in tried) + t_search,
         segment_times_s=times,
         n_checks=sum(o.n_checks for o in tried) + n_search,

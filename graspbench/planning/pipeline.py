@@ -527,7 +527,9 @@ class TaskPlanner:
                     f"a multi-step plan of {len(steps)} steps needs {len(steps) - 1} further goal(s), "
                     f"got {len(later_goals)}"
                 )
-        pours = task == "pour" or (task == "multi_step" and "pour" in steps)
+        else:  # one goal step (the plan puts down the same way on the table, on or in a box)
+            steps, later_goals = ("pour",) if task == "pour" else ("on_table",), ()
+        pours = "pour" in steps
         t0 = time.perf_counter()
         times: dict[str, float] = {}
         segments: list[Segment] = []
@@ -587,13 +589,8 @@ class TaskPlanner:
                 raise _Fail("no_ik_lift")
             q_lift = lift_path[-1]
             add("lift", lift_path, True, False)
-            if task == "pick_place":
-                self._place(T_g, T_oh, q_lift, ups, backs, seed, add, lap)
-            elif task == "pour":
-                self._pour(T_g, T_oh, q_lift, seed, add, lap)
-            else:
-                goals = [T_g, *(np.asarray(T, dtype=float) for T in later_goals)]
-                self._steps(steps, goals, T_oh, q_lift, ups, backs, seed, add, lap)
+            goals = [T_g, *(np.asarray(T, dtype=float) for T in later_goals)]
+            self._steps(steps, goals, T_oh, q_lift, ups, backs, seed, add, lap)
         except _Fail as f:
             self.hold(None)
             return Outcome(
@@ -688,7 +685,7 @@ class TaskPlanner:
         add: Callable[[str, np.ndarray, bool, bool], None],
         lap: Callable[[str], float],
     ) -> None:
-        """The goal steps of a multi-step task, from the lifted object on.
+        """The goal steps of a task (one for a two-step task), from the lifted object on.
 
         Step i pours or puts down at ``goals[i]``, its planned segments seeded ``seed + 2i + 1``
         (the way there: ``transport`` for the first step, ``carry`` after) and ``seed + 2i + 2``

@@ -27,10 +27,11 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from graspbench.report.names import DASH, display_name
+from graspbench.report.names import DASH, SELECTION_ORDER, display_name, ordered
 from graspbench.report.paired import paired_tests
 from graspbench.report.records import GROUP_KEYS, PAIR_KEYS, VERDICTS, Records, prepare_records
 from graspbench.report.stats import wilson_interval
+from graspbench.vocabulary import goal_state_of
 
 
 @dataclass(frozen=True)
@@ -381,7 +382,7 @@ def multi_step_claims(
     ms = rec.select(task="multi_step")
     beats = RULE_BEATS.format(alpha=alpha)
     present = set(ms.frame["selection"])
-    singles = sorted((s for s in present if s == "start" or s.startswith("goal")), key=_state_order)
+    singles = ordered([s for s in present if s in ("start", "goal") or goal_state_of(s)], SELECTION_ORDER)
     out: list[Claim] = []
     for key, other, text in (
         (
@@ -412,14 +413,6 @@ def multi_step_claims(
         out.insert(1, _undecided("M2", text, rule, _why(["avg", *singles], min_pairs)))
     else:
         done = [c for c in comps if c is not None]
-        ok = all(c.ka >= c.kb and not (c.p < alpha and c.kb > c.ka) and c.groups_b_sig == 0 for c in done)
+        ok = all(c.ka >= c.kb and c.groups_b_sig == 0 for c in done)  # pooled: not lower, so b not better
         out.insert(1, Claim("M2", text, ok, ". ".join(c.text() for c in done), rule))
     return [dataclasses.replace(c, verdict=verdict) for c in out]
-
-
-def _state_order(selection: str) -> tuple[int, str]:
-    """start first, then goal, goal_1, goal_2, ... in state order."""
-    if selection == "start":
-        return (0, "")
-    k = selection.rpartition("_")[2]
-    return (int(k) if k.isdigit() else 1, selection)

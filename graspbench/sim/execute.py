@@ -75,7 +75,6 @@ _SLIP_PHASES = ("lift", "transport", "pour", "carry")  # held phases where the g
 _DROP_PHASES = (*_SLIP_PHASES, "home")  # held phases where the object must not leave the hand
 _SETTLE_S = 0.3  # rest of the scene before the arm moves [s]
 _TASKS = ("pick_place", "pour", "multi_step")
-_POURING = ("pour", "multi_step")  # tasks that may pour (with particles, their verdict needs them poured)
 
 
 class SegmentLike(Protocol):
@@ -616,7 +615,7 @@ def execute(
     pm.model.opt.noslip_iterations = cfg.noslip_iterations
     run.end()
     return _verdict(
-        run, task, placing, T_world_goal, T_world_receiver, reason, failed_phase, time.perf_counter() - wall0
+        run, placing, pours, T_world_goal, T_world_receiver, reason, failed_phase, time.perf_counter() - wall0
     )
 
 
@@ -635,8 +634,8 @@ def _place_checks(run: _Run, T_world_goal: npt.ArrayLike) -> tuple[float, float,
 
 def _verdict(
     run: _Run,
-    task: str,
     placing: bool,
+    pours: bool,
     T_world_goal: npt.ArrayLike | None,
     T_world_receiver: npt.ArrayLike | None,
     reason: str,
@@ -669,7 +668,7 @@ def _verdict(
         before = run.out_before_pour if run.out_before_pour is not None else np.ones(pm.n_particles, bool)
         sp_t = float(np.count_nonzero(out & before)) / n
         sp_p = spilled - sp_t
-        if task in _POURING and not reason:
+        if pours and not reason:
             reason = checks.spilled(poured, cfg)  # a multi-step task poured before it placed
             failed_phase = "settle" if reason else ""
     if place_reason and not reason:
