@@ -102,9 +102,13 @@ def test_the_database_holds_one_run_per_ompl_runs_entry(
         for run, e in zip(runs, entries, strict=True):
             assert run["planner"] == f"geometric_{e['planner']}"
             assert "time_limit_s = " in run["planner_settings"]
-            assert run["time"] == e["time_s"] and run["memory"] is None
+            # SQLite's own text-to-REAL conversion may land one ulp off the written decimal
+            assert run["time"] == pytest.approx(e["time_s"], rel=1e-12) and run["memory"] is None
             assert run["solved"] == int(e["solved"]) and run["straight_line"] == int(e["line"])
-            assert run["solution_length"] == (e["length_rad"] if e["solved"] else None)
+            if e["solved"]:
+                assert run["solution_length"] == pytest.approx(e["length_rad"], rel=1e-12)
+            else:
+                assert run["solution_length"] is None
             assert GRASPBENCH_STATUSES[run["graspbench_status"]] == e["status"]
             assert OMPL_STATUSES[run["status"]] == OMPL_STATUS_OF[e["status"]]
             assert SEGMENTS[run["task_segment"]] == e["segment"]
