@@ -404,6 +404,37 @@ def test_a_transport_that_tips_the_container_is_refused(poured) -> None:  # type
         pl.hold(None)
 
 
+def test_held_upright_one_check_answers_as_the_batch_and_counts_every_configuration(poured) -> None:  # type: ignore[no-untyped-def]
+    """The single check tests the cone before the collision: on configurations around the plan
+    (upright, tipped, colliding), its answers are the batch's (cone and collision), each counts
+    as one configuration asked, and it leaves the world at the kinematics of the one checked."""
+    b, inst, g, _, out = poured
+    pl, w = b.planner, b.world
+    seg = {s.name: s for s in out.segments}
+    rng = np.random.default_rng(4)
+    base = np.vstack([seg["transport"].path, seg["tilt"].path])
+    Q = np.vstack([base, base + rng.normal(0.0, 0.6, base.shape)])
+    Q = np.clip(Q, b.arm.joint_limits[:, 0], b.arm.joint_limits[:, 1])
+    w.set_receiver_pose(inst.T_world_receiver)
+    w.set_hand(b.preshapes[g])
+    try:
+        pl.hold(b.T_object_hand[g], upright=True)
+        batch = pl.free_mask(Q)
+        n0 = b.checker.n_checks
+        single = []
+        for q in Q:
+            single.append(pl.is_valid(q))
+            np.testing.assert_array_equal(w.data.qpos[:7], q)
+            p = w.data.site_xpos[w.grasp_site_id].copy()
+            b.checker.forward(q)
+            np.testing.assert_array_equal(w.data.site_xpos[w.grasp_site_id], p)
+        assert b.checker.n_checks - n0 == len(Q)
+        np.testing.assert_array_equal(single, batch)
+        assert 0 < int(np.count_nonzero(batch)) < len(Q)  # both answers occur
+    finally:
+        pl.hold(None)
+
+
 # ---------------------------------------------------------------------------- validation
 def test_a_1mm_penetration_between_two_samples_is_found_by_the_planners_validation(easy) -> None:  # type: ignore[no-untyped-def]
     """A small box 1 mm deep into the thumb tip's path half way between two 0.02 rad samples of a

@@ -180,6 +180,29 @@ def test_the_tilt_turns_about_the_lip_from_upright_and_keeps_clear(poured: str, 
             assert np.all(np.abs(np.diff(lips[:, 2])) <= 0.005 + 1e-9)
 
 
+def _deficit_point_by_point(W: np.ndarray, c: np.ndarray, g: PourGeometry, clearance: float) -> np.ndarray:
+    """Every point's rise, then the largest: the definition, evaluated literally."""
+    r = np.linalg.norm(W[..., :2] - c[:2], axis=-1)
+    margin = clearance + g.outline_gap
+    floor = np.where(r < g.receiver_radius + margin, g.receiver_height, 0.0)
+    return np.maximum((c[2] + floor + margin - W[..., 2]).max(axis=-1), 0.0)
+
+
+def test_the_clearance_deficit_is_the_largest_rise_of_any_point_to_the_last_bit() -> None:
+    """Over points in, around and above a receiver (some poses with none over it, some with all),
+    the deficit equals the literal point-by-point evaluation exactly."""
+    g = PourGeometry.of(load_object("pringles"), load_object("red_bowl"))
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        c = np.array([0.6, -0.3, 0.72]) + rng.normal(0.0, 0.05, 3)
+        W = c + rng.normal(0.0, 0.1, (12, 300, 3)) * rng.uniform(0.1, 1.0, (12, 1, 1))
+        W[0, :, 0] += 1.0  # no point over the receiver
+        W[1, :, :2] = c[:2] + 0.001 * rng.normal(size=(300, 2))  # every point over it
+        clearance = float(rng.uniform(0.0, 0.03))
+        literal = _deficit_point_by_point(W, c, g, clearance)
+        np.testing.assert_array_equal(clearance_deficit(W, c, g, clearance), literal)
+
+
 def test_an_upright_pouring_pose_needs_no_tilt() -> None:
     T = np.eye(4)
     np.testing.assert_array_equal(tilt_path(T, CYLINDERS, np.zeros(3)), T[None])

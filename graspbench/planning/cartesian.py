@@ -123,13 +123,16 @@ def follow_poses(
         below = np.clip(np.searchsorted(offsets, target, side="right") - 1, 0, offsets.size - 1)
         near = (k[None] == below[:, None]) | (k[None] == np.minimum(below + 1, offsets.size - 1)[:, None])
         ok &= near
-    Q = np.where(ok[..., None], res.q, np.inf)  # (n - 1, M, 7); inf: no solution
-    for i in range(Q.shape[0]):
-        d = np.max(np.abs(Q[i] - out[i]), axis=1)
-        j = int(np.argmin(d))
-        if not (np.isfinite(d[j]) and d[j] <= max_joint_step):
+    QT = res.q.transpose(0, 2, 1)  # (n - 1, 7, M): the max over joints runs over 7 rows
+    for i in range(n - 1):
+        C = QT[i][:, np.flatnonzero(ok[i])]  # the solutions of pose i, in their order
+        if C.shape[1] == 0:
             return None
-        out[i + 1] = Q[i, j]
+        d = np.abs(C - out[i][:, None]).max(axis=0)
+        j = int(d.argmin())
+        if not d[j] <= max_joint_step:
+            return None
+        out[i + 1] = C[:, j]
     return out
 
 

@@ -279,13 +279,18 @@ class TaskPlanner:
 
     def is_valid(self, q: npt.ArrayLike) -> bool:
         """Whether one configuration (7,) [rad] is valid: collision-free (and upright)."""
-        if not self.checker.is_free(q, kinematics=self._cone is not None):
-            return False
-        if self._cone is None:
-            return True
-        w = self.world  # at the kinematics of q: the grasp site's orientation is there
+        cone = self._cone
+        if cone is None:
+            return self.checker.is_free(q)
+        # The cone first: it needs the kinematics only, and most of a planner's random samples
+        # lie outside it. Asked all the same (n_checks counts configurations asked).
+        self.checker.forward(q)
+        w = self.world
         R = w.data.site_xmat[w.grasp_site_id].reshape(3, 3)
-        return bool(R[2] @ self._cone.axis_hand >= self._cone.cos_max)
+        if not bool(R[2] @ cone.axis_hand >= cone.cos_max):
+            self.checker.n_checks += 1
+            return False
+        return self.checker.is_free(q, posed=True)
 
     def path_is_valid(self, path: npt.ArrayLike) -> bool:
         """Whether a joint path (linear between its rows) is within the limits and valid at every

@@ -234,11 +234,20 @@ def clearance_deficit(
     """
     P = np.asarray(W, dtype=float)
     c = np.asarray(p_receiver, dtype=float)
-    r = np.linalg.norm(P[..., :2] - c[:2], axis=-1)
     margin = clearance + geometry.outline_gap
-    floor = np.where(r < geometry.receiver_radius + margin, geometry.receiver_height, 0.0)
-    need = c[2] + floor + margin - P[..., 2]
-    return np.maximum(need.max(axis=-1), 0.0)
+    # A point's rise is (c_z + floor + margin) - z with floor = receiver height over its footprint,
+    # else 0: one of two constants less z. Rounding is monotone, so the largest rise of each group
+    # is its constant less the group's lowest z (the lowest of all points for the outer constant:
+    # a point over the footprint rises more under the inner one). The same values as evaluating
+    # every point, without the per-point rises.
+    z = P[..., 2]
+    dx, dy = P[..., 0] - c[0], P[..., 1] - c[1]
+    over = np.sqrt(dx * dx + dy * dy) < geometry.receiver_radius + margin
+    k_over = c[2] + geometry.receiver_height + margin
+    k_off = c[2] + 0.0 + margin
+    z_over = np.where(over, z, np.inf).min(axis=-1, initial=np.inf)
+    need = np.maximum(k_off - z.min(axis=-1, initial=np.inf), k_over - z_over)
+    return np.maximum(need, 0.0)
 
 
 _POSES_PER_CHUNK = 16  # poses whose outline points are evaluated together (temporaries in cache)

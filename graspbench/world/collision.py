@@ -149,12 +149,14 @@ class CollisionChecker:
             c.clear()
         return c
 
-    def _run(self, q: npt.ArrayLike) -> bool:
-        """One MuJoCo check at the world's current state; leaves ``world.data`` at q's kinematics."""
+    def _run(self, q: npt.ArrayLike, posed: bool = False) -> bool:
+        """One MuJoCo check at the world's current state; leaves ``world.data`` at q's kinematics
+        (``posed``: it already is, see :meth:`forward`)."""
         w = self.world
         d = w.data
-        d.qpos[:N_ARM] = q
-        mujoco.mj_kinematics(w.model, d)
+        if not posed:
+            d.qpos[:N_ARM] = q
+            mujoco.mj_kinematics(w.model, d)
         mujoco.mj_collision(w.model, d)
         self.n_mujoco += 1
         self.by_label[self.label] += 1
@@ -168,7 +170,11 @@ class CollisionChecker:
 
     # ---------------------------------------------------------------- single
     def is_free(
-        self, q: npt.ArrayLike, q_hand: npt.ArrayLike | None = None, kinematics: bool = False
+        self,
+        q: npt.ArrayLike,
+        q_hand: npt.ArrayLike | None = None,
+        kinematics: bool = False,
+        posed: bool = False,
     ) -> bool:
         """True if arm configuration ``q`` (7,) [rad] is collision-free.
 
@@ -177,19 +183,22 @@ class CollisionChecker:
             q_hand: Finger joint values; if given they become the world's hand configuration.
             kinematics: Leave ``world.data`` at the kinematics of ``q`` (a check does; an answer
                 from the cache then costs one ``mj_kinematics``).
+            posed: ``world.data`` is already at the kinematics of ``q`` (:meth:`forward`, with
+                the same hand), so a check skips them and ``kinematics`` holds by itself.
         """
         w = self.world
         if q_hand is not None and not np.array_equal(w.data.qpos[w.hand_qpos_adr], q_hand):
             w.set_hand(q_hand)
+            posed = False
         self.n_checks += 1
         cache = self._answers()
         if cache is None:
-            return self._run(q)
+            return self._run(q, posed)
         key = np.asarray(q, dtype=float).tobytes()
         hit = cache.get(key)
         if hit is None:
-            hit = cache[key] = self._run(q)
-        elif kinematics:
+            hit = cache[key] = self._run(q, posed)
+        elif kinematics and not posed:
             self.forward(q)
         return hit
 
