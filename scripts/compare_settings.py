@@ -16,7 +16,12 @@ Run, e.g.::
     .venv/bin/python scripts/compare_settings.py --trials 50 --b planner.max_checks=20000 \\
         --out results/ablation_max_checks
 
-Planning only (``execute=none``) unless the overrides choose ``execute=...``.
+Planning only (``execute=none``) unless the overrides choose ``execute=...``. ``--verdict executed``
+judges both by the physics verdict (``exec_success``) instead of the planned one: the comparison of
+an execution setting, e.g. against the committed study, whose trials the current code reproduces::
+
+    .venv/bin/python scripts/compare_settings.py --verdict executed --a-records results/paper \
+        --b-records runs/ablation_particles_10 --out results/ablation_particles_10
 
 Two studies already run (their record folders, e.g. committed results) are compared without
 running anything, on the trials both hold::
@@ -39,6 +44,7 @@ from check_records import run_records  # scripts/ is on the path when run as a s
 from graspbench.errors import GraspbenchError
 from graspbench.experiment.store import read_records
 from graspbench.report.claims import claims, verdict
+from graspbench.report.records import VERDICTS
 from graspbench.report.stats import wilson_interval
 
 
@@ -60,8 +66,11 @@ def common_trials(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, pd.Da
     return a[ka.isin(both)].reset_index(drop=True), b[kb.isin(both)].reset_index(drop=True)
 
 
-def side_by_side(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, int]:
-    """Per condition and selection, both settings' figures; and how many B rates leave A's interval."""
+def side_by_side(a: pd.DataFrame, b: pd.DataFrame, success: str = "plan_success") -> tuple[pd.DataFrame, int]:
+    """Per condition and selection, both settings' figures; and how many B rates leave A's interval.
+
+    ``success``: the record column judged (``plan_success`` or ``exec_success``).
+    """
     keys = ["task", "object", "receiver", "selection"]
     rows, outside = [], 0
     for (task, obj, rec, sel), ga in a.fillna({"receiver": ""}).groupby(keys, sort=True):
@@ -69,7 +78,7 @@ def side_by_side(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, int]:
         gb = gb[(gb.task == task) & (gb.object == obj) & (gb.receiver == rec) & (gb.selection == sel)]
         row = {"task": task, "object": obj, "receiver": rec, "selection": sel}
         for tag, g in (("A", ga), ("B", gb)):
-            ok = g["plan_success"].fillna(False).astype(bool)
+            ok = g[success].fillna(False).astype(bool)
             n, k = len(g), int(ok.sum())
             lo, hi = wilson_interval(k, n)
             row[f"{tag} success"] = f"{k / n:.0%} [{float(lo):.0%}-{float(hi):.0%}]" if n else "-"
@@ -107,7 +116,10 @@ def main() -> int:
     ap.add_argument("--a-records", type=Path, help="records of A, already run (then nothing is run)")
     ap.add_argument("--b-records", type=Path, help="records of B, already run")
     ap.add_argument("--out", type=Path, required=True, help="folder for both runs and comparison.md")
+    ap.add_argument("--verdict", default="planned", help=f"success judged: {' or '.join(VERDICTS)}")
     args = ap.parse_args()
+    if args.verdict not in VERDICTS:
+        sys.exit(f"compare_settings: unknown --verdict {args.verdict!r}; valid: {', '.join(VERDICTS)}")
     if args.trials <= 0:
         sys.exit("compare_settings: --trials must be positive")
     given = (args.a_records is not None) + (args.b_records is not None)
@@ -127,13 +139,17 @@ def main() -> int:
     else:
         a, wall_a = run("a", args.trials, args.workers, args.a, args.out.resolve())
         b, wall_b = run("b", args.trials, args.workers, args.b, args.out.resolve())
-    table, outside = side_by_side(a, b)
-    ca, cb = claims(a), claims(b)
+    column = VERDICTS[args.verdict]
+    for tag, df in (("A", a), ("B", b)):
+        if column not in df.columns or df[column].isna().all():
+            sys.exit(f"compare_settings: the records of {tag} have no {args.verdict} verdict ({column})")
+    table, outside = side_by_side(a, b, column)
+    ca, cb = claims(a, verdict=args.verdict), claims(b, verdict=args.verdict)
     ratio = b["n_checks"].mean() / a["n_checks"].mean()
     lines = [
         f"# Setting comparison: A = {' '.join(args.a) or '(defaults)'}; B = {' '.join(args.b)}",
         "",
-        f"{args.trials} trials per condition, the same keys for both; planned success. "
+        f"{args.trials} trials per condition, the same keys for both; {args.verdict} success. "
         + (f"Wall time A {wall_a:.0f} s, B {wall_b:.0f} s; " if not given else "Records read, not run; ")
         + f"mean checks per plan A {a['n_checks'].mean():.0f}, B {b['n_checks'].mean():.0f} "
         f"(B/A {ratio:.2f}).",

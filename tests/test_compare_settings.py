@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from report_data import study
+from report_data import executed, study
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "compare_settings.py"
@@ -57,3 +57,39 @@ def test_one_record_folder_alone_is_refused_in_one_line(tmp_path: Path) -> None:
         check=False,
     )
     assert missing.returncode != 0 and missing.stderr.count("\n") == 1 and "does not exist" in missing.stderr
+
+
+def test_the_executed_verdict_is_compared_when_asked(tmp_path: Path) -> None:
+    """The same plans, executed twice: B drops half of the pouring start successes (planned success
+    is the same), which only the executed comparison sees; an unknown verdict, or records without
+    execution, are refused in one line."""
+    records = study(pour_start_rate=0.9, n=30)
+    a = tmp_path / "a"
+    b = tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    executed(records, {}).to_parquet(a / "records.parquet")
+    executed(records, {"start": set(range(0, 30, 2))}).to_parquet(b / "records.parquet")
+
+    def compare(*extra: str, b_dir: Path = b) -> subprocess.CompletedProcess[str]:
+        args = [sys.executable, str(SCRIPT), "--a-records", str(a), "--b-records", str(b_dir)]
+        args += ["--out", str(tmp_path / "out"), *extra]
+        return subprocess.run(args, capture_output=True, text=True, check=False)
+
+    planned = compare()
+    assert planned.returncode == 0, planned.stderr
+    assert "B may become the default" in planned.stdout and "planned success" in planned.stdout
+    run = compare("--verdict", "executed")
+    assert run.returncode == 0, run.stderr
+    assert "executed success" in run.stdout and "B may not become the default" in run.stdout
+    row = next(line for line in run.stdout.splitlines() if "| white_cup | red_cup | start |" in line)
+    assert row.endswith("| NO |")
+    bad = compare("--verdict", "physics")
+    assert bad.returncode != 0
+    assert bad.stderr.strip() == "compare_settings: unknown --verdict 'physics'; valid: planned, executed"
+    c = tmp_path / "c"
+    c.mkdir()
+    records.to_parquet(c / "records.parquet")
+    none = compare("--verdict", "executed", b_dir=c)
+    assert none.returncode != 0
+    assert none.stderr.strip() == "compare_settings: the records of B have no executed verdict (exec_success)"
