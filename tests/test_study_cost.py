@@ -51,3 +51,35 @@ def test_a_folder_without_records_is_refused_in_one_line(tmp_path: Path) -> None
     )
     assert res.returncode == 1
     assert res.stderr.strip().count("\n") == 0 and "records.jsonl" in res.stderr
+
+
+def test_split_counts_ranking_per_trial_and_plans_and_executions_per_distinct_grasp(tmp_path: Path) -> None:
+    """Two selections that chose grasp 3 share one plan and one execution; a failed plan has no
+    execution; a selection without a grasp costs nothing; ranking counts once per trial."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import pandas as pd
+    from study_cost import split
+
+    key = {"task": "pour", "variant": "pour", "object": "can", "receiver": "cup", "seed": 0}
+    rows = [
+        {**key, "trial": 0, "selection": "start", "grasp_id": 3, "rank_time_s": 0.1, "plan_time_s": 1.0,
+         "exec_wall_s": 5.0},
+        {**key, "trial": 0, "selection": "avg", "grasp_id": 3, "rank_time_s": 0.3, "plan_time_s": 1.0,
+         "exec_wall_s": 5.0},
+        {**key, "trial": 0, "selection": "worst", "grasp_id": 7, "rank_time_s": 0.3, "plan_time_s": 2.0,
+         "exec_wall_s": None},
+        {**key, "trial": 1, "selection": "start", "grasp_id": -1, "rank_time_s": 0.2, "plan_time_s": 0.0,
+         "exec_wall_s": None},
+        {"task": "pick_place", "variant": "on_table", "object": "can", "receiver": None, "seed": 0,
+         "trial": 0, "selection": "start", "grasp_id": 1, "rank_time_s": 0.05, "plan_time_s": 0.5,
+         "exec_wall_s": 1.0},
+    ]  # fmt: skip
+    table = split(pd.DataFrame(rows))
+    assert table.loc["pour", "trials"] == 2
+    assert table.loc["pour", "ranking"] == 0.25  # (0.3 + 0.2) / 2
+    assert table.loc["pour", "planning"] == 1.5  # (1 + 2 + 0) / 2
+    assert table.loc["pour", "execution"] == 2.5  # (5 + 0) / 2
+    assert table.loc["pour", "total"] == 4.25
+    assert table.loc["pick_place", "total"] == 1.55
+    assert table.loc["all", "trials"] == 3
+    assert abs(table.loc["all", "worker_h"] - (8.5 + 1.55) / 3600) < 0.01
