@@ -20,7 +20,10 @@ Prints, in one run:
    planning (the trial's own wall time outside planning, and the plan time of its distinct grasps).
 
 Run: ``.venv/bin/python scripts/bench_exec.py [--trials 3] [--rounds 2] [--cores 1]`` (about 2 minutes).
-``--baseline-rev none`` skips the committed-code column (no git needed).
+``--baseline-rev none`` skips the committed-code column (no git needed). ``--candidate n_particles=10``
+(any ``ExecConfig`` fields, ``key=value``, values read as YAML) adds a fourth setup, the current code
+with those settings, and the ratio of its speed to the defaults' (e.g. a setting whose verdicts an
+experiment compares, ``scripts/compare_settings.py --verdict executed``).
 """
 
 from __future__ import annotations
@@ -276,7 +279,32 @@ def _run_worker(tree: Path, plans_file: Path, overrides: dict[str, Any]) -> list
     return list(json.loads(res.stdout.strip().splitlines()[-1]))
 
 
-def executions(plans: list[dict[str, Any]], rev: str | None, rounds: int) -> dict[str, list[dict[str, Any]]]:
+DEFAULTS = "current, defaults"
+CANDIDATE = "current, candidate"
+
+
+def parse_candidate(items: list[str]) -> dict[str, Any]:
+    """``key=value`` items (values read as YAML) as ExecConfig overrides; one-line error if bad."""
+    import yaml
+
+    from graspbench.sim.config import ExecConfig
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            sys.exit(f"bench_exec: --candidate takes key=value items, got {item!r}")
+        out[key] = yaml.safe_load(value)
+    try:
+        ExecConfig(**out)
+    except Exception as e:  # an unknown field or a bad value: say which, in one line
+        sys.exit(f"bench_exec: bad --candidate settings {out}: {str(e).splitlines()[0]}")
+    return out
+
+
+def executions(
+    plans: list[dict[str, Any]], rev: str | None, rounds: int, candidate: dict[str, Any] | None = None
+) -> dict[str, list[dict[str, Any]]]:
     """Run the plans under each setup, alternating setups over ``rounds``.
 
     Each plan keeps its smallest CPU and wall time over the rounds (the least disturbed by the other
@@ -289,7 +317,9 @@ def executions(plans: list[dict[str, Any]], rev: str | None, rounds: int) -> dic
         setups: list[tuple[str, Path, dict[str, Any]]] = []
         if rev:
             setups.append((f"committed {rev}", _extract(rev, Path(tempfile.mkdtemp(dir=tmp))), {}))
-        setups += [("current, baseline settings", REPO, baseline_settings()), ("current, defaults", REPO, {})]
+        setups += [("current, baseline settings", REPO, baseline_settings()), (DEFAULTS, REPO, {})]
+        if candidate:
+            setups.append((CANDIDATE, REPO, candidate))
         best: dict[str, list[dict[str, Any]]] = {}
         for _ in range(rounds):
             for name, tree, overrides in setups:
@@ -312,15 +342,17 @@ def report(best: dict[str, list[dict[str, Any]]], cost: dict[str, tuple[float, f
         rows = {n: [r for r in best[n] if r["group"] == g] for n in names}
         if not rows[names[0]]:
             continue
-        sim = sum(r["sim"] for r in rows[names[-1]])
+        sim = sum(r["sim"] for r in rows[DEFAULTS])
         cells, ratios = [], []
         for n in names:
             s = sum(r["sim"] for r in rows[n])
             cpu, wall = sum(r["cpu"] for r in rows[n]), sum(r["wall"] for r in rows[n])
             cells.append(f"{s / cpu:12.0f} | {s / wall:6.0f}")
             ratios.append(s / cpu)
+        after = ratios[names.index(DEFAULTS)]
+        extra = f"  candidate/defaults {ratios[-1] / after:.2f}x" if CANDIDATE in names else ""
         print(f"{g:22s} {len(rows[names[0]]):5d} {sim:8.1f}  " + "  ".join(f"{c:>28s}" for c in cells)
-              + f"  {ratios[-1] / ratios[0]:11.2f}x")  # fmt: skip
+              + f"  {after / ratios[0]:11.2f}x{extra}")  # fmt: skip
     print("\nverdicts (slip [mm], poured share):")
     for g in GROUPS:
         for n in names:
@@ -333,7 +365,7 @@ def report(best: dict[str, list[dict[str, Any]]], cost: dict[str, tuple[float, f
     print("\n## Cost per planned trial [s]: ranking, planning, execution (CPU; after, and before)")
     print(f"{'task':12s} {'rank/trial':>10s} {'plan/trial':>10s} {'exec/trial':>10s} {'exec before':>11s}")
     for task, (rank, plan, trials) in cost.items():
-        after = sum(r["cpu"] for r in best[names[-1]] if r["group"] == f"{task}, planned") / trials
+        after = sum(r["cpu"] for r in best[DEFAULTS] if r["group"] == f"{task}, planned") / trials
         before = sum(r["cpu"] for r in best[names[0]] if r["group"] == f"{task}, planned") / trials
         print(f"{task:12s} {rank / trials:10.2f} {plan / trials:10.2f} {after:10.2f} {before:11.2f}")
     print("rank/trial: the trial's wall time outside planning (sampling, m_a, goal guesses); plan/trial: "
@@ -347,8 +379,10 @@ def main() -> None:
     ap.add_argument("--cores", type=int, default=1, help="cores to pin the process to")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds of the raw stepping cases")
     ap.add_argument("--baseline-rev", default=BASELINE_REV, help="committed code to compare ('none': skip)")
+    ap.add_argument("--candidate", nargs="+", default=[], help="ExecConfig key=value settings to compare too")
     args = ap.parse_args()
     sys.path.insert(0, str(REPO))
+    candidate = parse_candidate(args.candidate)
     import mujoco
 
     from graspbench.sim.config import ExecConfig
@@ -366,9 +400,10 @@ def main() -> None:
     plans = hand_made_plans()
     more, cost = planned_plans(args.trials)
     rev = None if args.baseline_rev.lower() == "none" else args.baseline_rev
-    print(f"\n(planned {len(more)} successful plans; executing under {2 + bool(rev)} setups, "
-          f"{args.rounds} rounds, load average {load()})")  # fmt: skip
-    best = executions(plans + more, rev, args.rounds)
+    print(f"\n(planned {len(more)} successful plans; executing under {2 + bool(rev) + bool(candidate)} "
+          f"setups, {args.rounds} rounds, load average {load()}"
+          + (f"; candidate {candidate})" if candidate else ")"))  # fmt: skip
+    best = executions(plans + more, rev, args.rounds, candidate)
     report(best, cost)
     print(f"\nload average at the end: {load()}")
 
