@@ -10,7 +10,7 @@ worker does once) and prints:
 3. ranking time (median over the rows: m_a at the start, plus the goal guesses where the rule needs them);
 4. the split of a trial's wall time: ranking, planning, the rest (sampling, bookkeeping);
 5. the unit of cost, the raw check: one ``mj_kinematics`` + ``mj_collision`` on the task model
-   [µs], and per trial its CPU time, the configurations asked, the MuJoCo checks run (split by
+   [µs], measured before and after the trials (the geometric mean of both), and per trial its CPU time, the configurations asked, the MuJoCo checks run (split by
    phase: m_a at the start, goal guesses, OMPL's line/solve/simplify/re-validation, straight
    segments, goal configurations, the rest of planning) and the CPU time in check-equivalents
    (CPU time / raw check cost), which cancels the machine and its load. Each trial is run
@@ -195,7 +195,11 @@ def main() -> None:
     reasons = df[~df["plan_success"].astype(bool)]["failure_reason"].value_counts()
     if len(reasons):
         print("\nfailure reasons: " + ", ".join(f"{k} {v}" for k, v in reasons.items()))
-    print_costs(pd.DataFrame(costs).fillna(0), raw_us)
+    # The unit measured again after the trials: a shared machine's speed drifts within minutes;
+    # the geometric mean of both readings stands for the run, and both are printed.
+    raw_end = raw_check_us(bench(settings, keys(1)[0]).world)
+    print(f"\nraw check at the start {raw_us:.2f} µs, at the end {raw_end:.2f} µs")
+    print_costs(pd.DataFrame(costs).fillna(0), float(np.sqrt(raw_us * raw_end)))
     print(f"\nrecords (non-time columns) identical before and after: {same} of {len(tr)} trials")
 
 
