@@ -237,10 +237,13 @@ def test_cli_writes_the_logs_of_a_run_folder(
 
 
 def test_cli_refuses_records_made_before_ompl_runs(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    records: pd.DataFrame, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    old = tmp_path / "old"
+    old.mkdir()
+    records.drop(columns=["ompl_runs"]).to_parquet(old / "records.parquet")  # an older study's format
     with pytest.raises(SystemExit) as exit_:
-        report_main([str(REPO / "results" / "paper"), "--ompl-log", str(tmp_path / "logs")])
+        report_main([str(old), "--ompl-log", str(tmp_path / "logs")])
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("graspbench-report: error: records lack column ompl_runs")
