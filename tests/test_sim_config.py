@@ -14,7 +14,7 @@ def test_defaults_are_valid_and_state_the_thresholds() -> None:
     cfg = ExecConfig()
     assert cfg.held_drift_m == 0.01 and cfg.held_drift_deg == 10.0
     assert cfg.place_error_m == 0.02 and cfg.tilt_deg == 10.0 and cfg.rest_speed == 0.01
-    assert cfg.pour_fraction == 0.9 and cfg.n_particles == 20
+    assert cfg.pour_fraction == 0.9 and cfg.n_particles == 10
     assert cfg.cone == "elliptic" and cfg.impratio > 1 and cfg.pad_condim == 4
     assert cfg.velocity_limits == LWA4_VELOCITY_LIMITS
     assert all(

@@ -94,7 +94,7 @@ def test_the_kinematic_scene_is_untouched() -> None:
 def test_a_closed_poured_object_is_a_hollow_shell_open_at_the_top() -> None:
     pm = build_physics_model(WorldSpec("pringles", receiver="red_cup"))
     obj = load_object("pringles")
-    assert pm.cavity is not None and pm.n_particles == 20
+    assert pm.cavity is not None and pm.n_particles == 10
     assert pm.cavity.z_top == pytest.approx(obj.height)
     r_in = float(pm.cavity.ax[len(pm.cavity.ax) // 2])
     assert obj.radius - 0.005 < r_in < obj.radius

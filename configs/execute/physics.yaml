@@ -4,7 +4,7 @@
 # The verdict's thresholds are stated here (defaults from the peers: ManiSkill, Isaac Lab, RLBench;
 # issue 11). Every other field of graspbench.sim.config.ExecConfig (time step, solver, contacts,
 # finger torques, joint limits, content particles, ...) keeps its documented default there and is
-# overridden the same way: execute.timestep=0.002, execute.n_particles=10, execute.impratio=20.
+# overridden the same way: execute.timestep=0.002, execute.n_particles=20, execute.impratio=20.
 # `graspbench --cfg job` prints them all.
 held_drift_m: 0.01           # object's drift in the hand while held (lift, transport, pour) -> exec_slip
 held_drift_deg: 10.0

@@ -5,7 +5,7 @@ Every number the executed verdict depends on lives in :class:`ExecConfig`, so a 
 
 - Success thresholds follow the peers (``../shared/reference/physics-and-benchmarks.md``): held
   drift ≤ 1 cm and ≤ 10° (issue 11), placed within 2 cm (Isaac Lab Lift, ManiSkill PickCube
-  2.5 cm), at rest below 1 cm/s (ManiSkill PlaceSphere), ≥ 90 % of 20 content particles poured
+  2.5 cm), at rest below 1 cm/s (ManiSkill PlaceSphere), ≥ 90 % of 10 content particles poured
   (RLBench pours 20 drops).
 - Joint velocity limits: the public LWA4D URDF (``reference/lwa4d.md``).
 - Joint acceleration limits: no public LWA4D figure was found; **assumed** so that each joint
@@ -215,7 +215,7 @@ class ExecConfig:
     rest_angular_speed: float = 0.1
     rest_window_s: float = 0.2
     pour_fraction: float = 0.9
-    n_particles: int = 20
+    n_particles: int = 10
     particle_radius: float = 0.006
     particle_density: float = 1000.0
     particle_friction: tuple[float, float, float] = (0.3, 0.005, 0.0001)
