@@ -10,9 +10,10 @@ worker does once) and prints:
 3. ranking time (median over the rows: m_a at the start, plus the goal guesses where the rule needs them);
 4. the split of a trial's wall time: ranking, planning, the rest (sampling, bookkeeping);
 5. the unit of cost, the raw check: one ``mj_kinematics`` + ``mj_collision`` on the task model
-   [µs], measured before and after the trials (the geometric mean of both), and per trial its CPU time, the configurations asked, the MuJoCo checks run (split by
-   phase: m_a at the start, goal guesses, OMPL's line/solve/simplify/re-validation, straight
-   segments, goal configurations, the rest of planning) and the CPU time in check-equivalents
+   [µs], measured before and after the trials (the geometric mean of both), and per trial its
+   CPU time, the configurations asked, the MuJoCo checks run (split by phase: m_a at the start,
+   goal guesses, OMPL's line/solve/simplify/re-validation, straight segments, goal
+   configurations, the rest of planning) and the CPU time in check-equivalents
    (CPU time / raw check cost), which cancels the machine and its load. Each trial is run
    *before* (no check cache, no prefilter, every validation sample checked:
    ``planner.certify_margin_m=0``) and *after* (the defaults: the per-trial cache of single
