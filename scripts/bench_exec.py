@@ -20,7 +20,7 @@ Prints, in one run:
    planning (the trial's own wall time outside planning, and the plan time of its distinct grasps).
 
 Run: ``.venv/bin/python scripts/bench_exec.py [--trials 3] [--rounds 2] [--cores 1]`` (about 2 minutes).
-``--baseline-rev none`` skips the committed-code column (no git needed). ``--candidate n_particles=10``
+``--baseline-rev none`` skips the committed-code column (no git needed). ``--candidate n_particles=20``
 (any ``ExecConfig`` fields, ``key=value``, values read as YAML) adds a fourth setup, the current code
 with those settings, and the ratio of its speed to the defaults' (e.g. a setting whose verdicts an
 experiment compares, ``scripts/compare_settings.py --verdict executed``).
