@@ -170,6 +170,10 @@ class _Cone:
     axis_hand: np.ndarray
     cos_max: float
 
+    def holds(self, R_world_hand: np.ndarray) -> np.ndarray:
+        """Whether hand orientations (..., 3, 3) keep the axis within the cone (shape (...))."""
+        return R_world_hand[..., 2, :] @ self.axis_hand >= self.cos_max
+
 
 class TaskPlanner:
     """Plans the segments of a task for one grasp in one world.
@@ -253,8 +257,7 @@ class TaskPlanner:
         """(n,) True where the held poured object's axis is within the cone (all True without one)."""
         if self._cone is None:
             return np.ones(Q.shape[0], dtype=bool)
-        R = self.arm.fk_analytic(Q)[:, :3, :3]
-        return R[:, 2, :] @ self._cone.axis_hand >= self._cone.cos_max
+        return self._cone.holds(self.arm.fk_analytic(Q)[:, :3, :3])
 
     def free_mask(self, Q: npt.ArrayLike) -> np.ndarray:
         """(n,) True where configurations (n, 7) [rad] are valid: collision-free (and upright)."""
@@ -286,8 +289,7 @@ class TaskPlanner:
         # lie outside it. Asked all the same (n_checks counts configurations asked).
         self.checker.forward(q)
         w = self.world
-        R = w.data.site_xmat[w.grasp_site_id].reshape(3, 3)
-        if not bool(R[2] @ cone.axis_hand >= cone.cos_max):
+        if not bool(cone.holds(w.data.site_xmat[w.grasp_site_id].reshape(3, 3))):
             self.checker.n_checks += 1
             return False
         return self.checker.is_free(q, posed=True)

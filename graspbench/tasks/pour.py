@@ -244,7 +244,7 @@ def clearance_deficit(
     dx, dy = P[..., 0] - c[0], P[..., 1] - c[1]
     over = np.sqrt(dx * dx + dy * dy) < geometry.receiver_radius + margin
     k_over = c[2] + geometry.receiver_height + margin
-    k_off = c[2] + 0.0 + margin
+    k_off = c[2] + margin
     z_over = np.where(over, z, np.inf).min(axis=-1, initial=np.inf)
     need = np.maximum(k_off - z.min(axis=-1, initial=np.inf), k_over - z_over)
     return np.maximum(need, 0.0)

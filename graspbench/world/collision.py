@@ -169,22 +169,14 @@ class CollisionChecker:
         mujoco.mj_kinematics(w.model, w.data)
 
     # ---------------------------------------------------------------- single
-    def is_free(
-        self,
-        q: npt.ArrayLike,
-        q_hand: npt.ArrayLike | None = None,
-        kinematics: bool = False,
-        posed: bool = False,
-    ) -> bool:
+    def is_free(self, q: npt.ArrayLike, q_hand: npt.ArrayLike | None = None, posed: bool = False) -> bool:
         """True if arm configuration ``q`` (7,) [rad] is collision-free.
 
         Args:
             q: Arm joint values [rad].
             q_hand: Finger joint values; if given they become the world's hand configuration.
-            kinematics: Leave ``world.data`` at the kinematics of ``q`` (a check does; an answer
-                from the cache then costs one ``mj_kinematics``).
             posed: ``world.data`` is already at the kinematics of ``q`` (:meth:`forward`, with
-                the same hand), so a check skips them and ``kinematics`` holds by itself.
+                the same hand), so a check skips them.
         """
         w = self.world
         if q_hand is not None and not np.array_equal(w.data.qpos[w.hand_qpos_adr], q_hand):
@@ -198,8 +190,6 @@ class CollisionChecker:
         hit = cache.get(key)
         if hit is None:
             hit = cache[key] = self._run(q, posed)
-        elif kinematics and not posed:
-            self.forward(q)
         return hit
 
     def contacts(self, q: npt.ArrayLike) -> list[tuple[str, str, float]]:
