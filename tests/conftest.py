@@ -6,7 +6,7 @@ import mujoco
 import pytest
 
 from graspbench.paths import lwa4_dir
-from graspbench.robot.arm import Arm, load_arm
+from graspbench.robot.arm import ARMS, Arm, load_arm
 
 
 @pytest.fixture(scope="session")
@@ -16,6 +16,12 @@ def arm() -> Arm:
     Tests only read it or run FK/IK on it (both set every joint they use before computing).
     """
     return load_arm("lwa4")
+
+
+@pytest.fixture(scope="session", params=sorted(ARMS))
+def each_arm(request: pytest.FixtureRequest) -> Arm:
+    """Every registered arm (the LWA4, the iiwa 14) at the default mount, for checks all arms pass."""
+    return load_arm(request.param)
 
 
 @pytest.fixture(scope="session")

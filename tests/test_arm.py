@@ -146,13 +146,15 @@ def test_grid_solutions_contain_the_generating_posture(arm: Arm) -> None:
         assert best <= bound[i] + 1e-9
 
 
-def test_numeric_solutions_are_on_the_analytic_self_motion(arm: Arm) -> None:
+def test_numeric_solutions_are_on_the_analytic_self_motion(each_arm: Arm) -> None:
     """Every solution mink finds from random restarts is an analytic solution.
 
     A mink solution maps to its (psi, configuration) by arm_angle; the analytic solution at that exact
     psi equals it, and the analytic solution at the nearest grid psi of that configuration is within
     the self-motion bound (and then among arm.ik's in-limit solutions when far enough from the limits).
+    Run for every registered arm (the LWA4 and the iiwa 14).
     """
+    arm = each_arm
     rng = np.random.default_rng(12)
     solver = NumericIK(arm)
     grid = psi_grid(STEP)

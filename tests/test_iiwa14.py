@@ -2,7 +2,8 @@
 
 MuJoCo's FK of the compiled model is checked against an FK written here from KUKA's published
 standard DH parameters of the iiwa 14 R820 (not from graspbench's ``srs_fk``); the analytic IK
-(:mod:`graspbench.robot.ik_srs`) is checked through MuJoCo's FK as for the LWA4 (tests/test_arm.py).
+(:mod:`graspbench.robot.ik_srs`) is checked through MuJoCo's FK as for the LWA4 (tests/test_arm.py),
+and every solution mink finds is matched by an analytic one in tests/test_arm.py, run for both arms.
 """
 
 from __future__ import annotations
