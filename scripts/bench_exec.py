@@ -287,6 +287,7 @@ def parse_candidate(items: list[str]) -> dict[str, Any]:
     """``key=value`` items (values read as YAML) as ExecConfig overrides; one-line error if bad."""
     import yaml
 
+    from graspbench.errors import ConfigError
     from graspbench.sim.config import ExecConfig
 
     out: dict[str, Any] = {}
@@ -297,7 +298,7 @@ def parse_candidate(items: list[str]) -> dict[str, Any]:
         out[key] = yaml.safe_load(value)
     try:
         ExecConfig(**out)
-    except Exception as e:  # an unknown field or a bad value: say which, in one line
+    except (ConfigError, TypeError) as e:  # a bad value, or an unknown field: say which, in one line
         sys.exit(f"bench_exec: bad --candidate settings {out}: {str(e).splitlines()[0]}")
     return out
 
@@ -342,17 +343,15 @@ def report(best: dict[str, list[dict[str, Any]]], cost: dict[str, tuple[float, f
         rows = {n: [r for r in best[n] if r["group"] == g] for n in names}
         if not rows[names[0]]:
             continue
-        sim = sum(r["sim"] for r in rows[DEFAULTS])
-        cells, ratios = [], []
-        for n in names:
-            s = sum(r["sim"] for r in rows[n])
-            cpu, wall = sum(r["cpu"] for r in rows[n]), sum(r["wall"] for r in rows[n])
-            cells.append(f"{s / cpu:12.0f} | {s / wall:6.0f}")
-            ratios.append(s / cpu)
-        after = ratios[names.index(DEFAULTS)]
-        extra = f"  candidate/defaults {ratios[-1] / after:.2f}x" if CANDIDATE in names else ""
-        print(f"{g:22s} {len(rows[names[0]]):5d} {sim:8.1f}  " + "  ".join(f"{c:>28s}" for c in cells)
-              + f"  {after / ratios[0]:11.2f}x{extra}")  # fmt: skip
+        sim = {n: sum(r["sim"] for r in rows[n]) for n in names}
+        speed = {n: sim[n] / sum(r["cpu"] for r in rows[n]) for n in names}  # sim s per CPU s
+        cells = [f"{speed[n]:12.0f} | {sim[n] / sum(r['wall'] for r in rows[n]):6.0f}" for n in names]
+        gain = speed[DEFAULTS] / speed[names[0]]
+        extra = ""
+        if CANDIDATE in speed:
+            extra = f"  candidate/defaults {speed[CANDIDATE] / speed[DEFAULTS]:.2f}x"
+        print(f"{g:22s} {len(rows[names[0]]):5d} {sim[DEFAULTS]:8.1f}  "
+              + "  ".join(f"{c:>28s}" for c in cells) + f"  {gain:11.2f}x{extra}")  # fmt: skip
     print("\nverdicts (slip [mm], poured share):")
     for g in GROUPS:
         for n in names:

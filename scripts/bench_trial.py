@@ -102,7 +102,8 @@ def main() -> None:
 
     from graspbench.experiment.trial import bench
 
-    raw_us = raw_check_us(bench(settings, keys(1)[0]).world)
+    unit_world = bench(settings, keys(1)[0]).world  # the raw check's model, measured before and after
+    raw_us = raw_check_us(unit_world)
     from graspbench.vocabulary import TIME_COLUMNS
 
     rows, trials, costs = [], [], []
@@ -196,9 +197,8 @@ def main() -> None:
     reasons = df[~df["plan_success"].astype(bool)]["failure_reason"].value_counts()
     if len(reasons):
         print("\nfailure reasons: " + ", ".join(f"{k} {v}" for k, v in reasons.items()))
-    # The unit measured again after the trials: a shared machine's speed drifts within minutes;
-    # the geometric mean of both readings stands for the run, and both are printed.
-    raw_end = raw_check_us(bench(settings, keys(1)[0]).world)
+    # A shared machine's speed drifts within minutes: the geometric mean of both readings stands for the run.
+    raw_end = raw_check_us(unit_world)
     print(f"\nraw check at the start {raw_us:.2f} µs, at the end {raw_end:.2f} µs")
     print_costs(pd.DataFrame(costs).fillna(0), float(np.sqrt(raw_us * raw_end)))
     print(f"\nrecords (non-time columns) identical before and after: {same} of {len(tr)} trials")
