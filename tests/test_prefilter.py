@@ -201,6 +201,20 @@ def test_random_configurations() -> None:
     assert proven.sum() >= 0.95 * free.sum()
 
 
+def test_random_configurations_with_a_parallel_jaw() -> None:
+    """The Panda's sliding fingers are units of their own, on frames the kinematics computes
+    lazily: 20,000 random configurations (a can and a cup in the scene) are never free when MuJoCo
+    finds a contact (fingers or pads against the shoulder were, when those frames were read
+    before they were computed), and nearly all free ones are proven (measured 98.6 %)."""
+    w = World(WorldSpec(object="pringles", receiver="white_cup", robot="panda"))
+    w.set_object_pose(T_START)
+    w.set_receiver_pose(T_RECEIVER)
+    Q = random_configurations(w, 20_000, seed=12)
+    proven, free = assert_sound(w, Q, w.data.qpos[w.hand_qpos_adr].copy())
+    assert 0.5 < free.mean() < 0.95
+    assert proven.sum() >= 0.95 * free.sum()
+
+
 def test_configurations_near_the_table(arm: Arm) -> None:
     """IK solutions of hand poses from 1 cm under to 10 cm above the table top (with the closed box
     and the can on it), each with one of 5 preshapes: never free when MuJoCo finds a contact; most

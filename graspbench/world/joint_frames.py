@@ -146,5 +146,9 @@ class Fk:
             self.filled[new] = True
 
     def points(self, frames: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """World points (M, 3, n) of local points t (M, 3) fixed in frames (M,), all configurations."""
+        """World points (M, 3, n) of local points t (M, 3) fixed in frames (M,), all configurations
+        (lazy frames among ``frames`` are computed first: a parallel jaw's sliding fingers are units
+        of their own)."""
+        if self.lazy.size and not self.filled.all() and np.isin(frames, self.lazy).any():
+            self.ensure(np.arange(self.n))
         return self.p[frames] + np.einsum("ml,milN->miN", t, self.R[frames])
