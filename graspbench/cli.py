@@ -833,19 +833,24 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def report_main(argv: list[str] | None = None) -> None:
-    """``graspbench-report RUN_DIR [--out DIR] [--ompl-log DIR] [--stability DIR] [--overwrite]``: a report.
+    """``graspbench-report RUN_DIR [--out DIR] [--ompl-log DIR] [--stability DIR] [--ablation NAME=DIR]
+    [--overwrite]``: a report.
 
     RUN_DIR holds ``records.jsonl`` (a run folder) or ``records.parquet`` (e.g. the committed
     ``results/paper``); it is only read. The report goes to ``--out``, by default ``RUN_DIR/report``.
     ``--stability DIR`` reads the records of a verdict-stability study (``execute.perturb.k > 0``,
     e.g. ``+experiment=verdict_stability``) and labels each claim on executed success robust or
     fragile by its decision on their perturbed success (:mod:`graspbench.report.stability`).
+    ``--ablation NAME=DIR`` (repeatable) reads the records of the study with one protocol choice
+    changed, on some of its trials, and report.md says which claims that choice decides
+    (:mod:`graspbench.report.ablation`).
     ``--ompl-log DIR`` writes the records' OMPL runs as OMPL benchmark logs into DIR instead (one line
     per file; :func:`graspbench.report.write_ompl_logs`), and the report too when ``--out`` is given.
     A report folder that holds a README, the records of another study or another study's report
     (such as the committed ``results/paper/``, or ``results/paper/report`` inside it) is refused
     unless ``--overwrite`` is given. Bad input (no folder, no or empty records, records without
-    OMPL runs, stability records without perturbed executions, an unwritable or refused output
+    OMPL runs, stability records without perturbed executions, an ablation that is not NAME=DIR or
+    shares no trial with the study, an unwritable or refused output
     folder) stops with one line on stderr and exit status 2, before any output folder is created.
     """
 
@@ -860,6 +865,7 @@ def report_main(argv: list[str] | None = None) -> None:
         write_ompl_logs,
         write_report,
     )
+    from graspbench.report.ablation import pair_ablations
 
     prog = "graspbench-report"
     ap = _OneLineParser(prog=prog, description="Tables, plots and report.md from the records of a study.")
@@ -880,6 +886,14 @@ def report_main(argv: list[str] | None = None) -> None:
         metavar="DIR",
         help="records of a verdict-stability study (execute.perturb.k > 0, only read): label each executed "
         "claim robust or fragile by its decision on their perturbed success",
+    )
+    ap.add_argument(
+        "--ablation",
+        action="append",
+        default=[],
+        metavar="NAME=DIR",
+        help="records of the study with one protocol choice changed, on some of its trials (only read; "
+        "repeatable): report.md compares success and claims on the shared trials",
     )
     ap.add_argument(
         "--overwrite",
@@ -907,6 +921,17 @@ def report_main(argv: list[str] | None = None) -> None:
                     "execute.perturb.k=0); give the run folder of a study made with execute.perturb.k > 0, "
                     "e.g. +experiment=verdict_stability"
                 )
+        ablations = {}
+        for item in args.ablation:
+            name, sep, folder = item.partition("=")
+            if not sep or not name or not folder:
+                raise GraspbenchError(
+                    f"--ablation {item!r}: expected NAME=DIR, e.g. one_guess=runs/one_guess"
+                )
+            if name in ablations:
+                raise GraspbenchError(f"--ablation {name!r} is given twice")
+            ablations[name] = read_records(Path(folder))
+        pair_ablations(records, ablations)  # each shares trials with the study, before any output
         if args.ompl_log is not None:
             _check_writable(args.ompl_log, "OMPL log folder")
         settings = stored_settings(args.run_dir)  # the study's settings, when RUN_DIR is a run folder
@@ -933,7 +958,13 @@ def report_main(argv: list[str] | None = None) -> None:
             command = " ".join([prog, *(argv if argv is not None else sys.argv[1:])])
             claim_report_folder(out, owner)
             written = write_report(
-                records, out, paper=paper, meta={"command": command}, manifests=manifests, stability=stability
+                records,
+                out,
+                paper=paper,
+                meta={"command": command},
+                manifests=manifests,
+                stability=stability,
+                ablations=ablations,
             )
     except GraspbenchError as exc:
         _fail(str(exc), prog=prog)

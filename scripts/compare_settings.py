@@ -45,9 +45,10 @@ from check_records import run_records  # scripts/ is on the path when run as a s
 
 from graspbench.errors import GraspbenchError
 from graspbench.experiment.store import read_records
+from graspbench.report.ablation import common_trials
 from graspbench.report.claims import Claim, claims, verdict
 from graspbench.report.formats import frame_markdown
-from graspbench.report.records import VERDICTS
+from graspbench.report.records import PAIR_KEYS, VERDICTS
 from graspbench.report.stats import wilson_interval
 
 
@@ -58,15 +59,7 @@ def run(name: str, trials: int, workers: int, overrides: list[str], out: Path) -
     return records, time.perf_counter() - t0
 
 
-TRIAL_KEY = ["task", "variant", "object", "receiver", "trial", "seed"]
-
-
-def common_trials(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The rows of both studies whose trial (task, variant, object, receiver, index, seed) both hold."""
-    ka = a[TRIAL_KEY].fillna({"receiver": ""}).apply(tuple, axis=1)
-    kb = b[TRIAL_KEY].fillna({"receiver": ""}).apply(tuple, axis=1)
-    both = set(ka) & set(kb)
-    return a[ka.isin(both)].reset_index(drop=True), b[kb.isin(both)].reset_index(drop=True)
+TRIAL_KEY = list(PAIR_KEYS)
 
 
 def side_by_side(a: pd.DataFrame, b: pd.DataFrame, success: str = "plan_success") -> tuple[pd.DataFrame, int]:

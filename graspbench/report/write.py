@@ -16,6 +16,7 @@ import pandas as pd
 
 from graspbench.fileio import atomic_write_text
 from graspbench.provenance import write_manifests
+from graspbench.report.ablation import Ablation, ablations_markdown, pair_ablations
 from graspbench.report.claims import claims, claims_markdown, multi_step_claims
 from graspbench.report.environment import environment_markdown, record_environments
 from graspbench.report.formats import to_latex, to_long, to_markdown
@@ -145,6 +146,7 @@ def _report_markdown(
     meta: dict[str, Any] | None,
     manifests: Mapping[str, Mapping[str, Any]],
     stability: Records | None = None,
+    ablations: list[Ablation] | None = None,
 ) -> str:
     tasks = set(rec.frame["task"])
     two_step, multi = bool(tasks - {"multi_step"}) or not tasks, "multi_step" in tasks
@@ -174,6 +176,8 @@ def _report_markdown(
                 lines += [heading, "", claims_markdown(items, labels), ""]
             if rec.perturbed:
                 lines += [_PERTURBED_HEADING, "", claims_markdown(decide(rec, verdict="perturbed")), ""]
+    if two_step and ablations:
+        lines += ablations_markdown(ablations, claims)
     lines += _user_rules_markdown(rec)
     lines += _borderline_markdown(rec)
     if rec.perturbed:
@@ -192,6 +196,7 @@ def write_report(
     meta: dict[str, Any] | None = None,
     manifests: Mapping[str, Mapping[str, Any]] | None = None,
     stability: pd.DataFrame | Records | None = None,
+    ablations: Mapping[str, pd.DataFrame | Records] | None = None,
 ) -> list[Path]:
     """Write every table, the paired tests, the claims report and the plots into ``out_dir``.
 
@@ -212,20 +217,24 @@ def write_report(
         stability: Records of verdict stability that label each executed claim robust or fragile
             (:func:`~graspbench.report.stability.robustness`); by default ``records`` themselves
             when they are such records, else the claims are not tested for robustness.
+        ablations: Per name, records of the study with one protocol choice changed, on some of its
+            trials: report.md's "Protocol choices" section compares success and claims with the
+            study's on the shared trials (:mod:`graspbench.report.ablation`).
 
     Returns:
         The paths written: tables.md, tables.tex, summary.csv, tables_long.csv, paired_tests.csv,
         (stability.csv,) report.md, then the two plots, then the manifests.
 
     Raises:
-        ConfigError: The records lack a required column, or ``stability`` holds no perturbed
-            executions.
+        ConfigError: The records lack a required column, ``stability`` holds no perturbed
+            executions, or an ablation shares no trial with the study.
         AssetError: The published figures cannot be found.
     """
     rec = prepare_records(records)
     stab = prepare_records(stability) if stability is not None else (rec if rec.perturbed else None)
     if stab is not None:
         stab.success("perturbed")  # checks that they hold perturbed executions
+    abl = pair_ablations(rec, ablations or {})  # checked before anything is written
     paper = load_paper_tables() if paper is None else paper
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -248,7 +257,7 @@ def write_report(
         plot_disp_time(rec, out_dir / "disp_time.png", paper),
     ]
     manifests = manifests or {}
-    report_md = _report_markdown(rec, tables_md, plots, meta, manifests, stab)
+    report_md = _report_markdown(rec, tables_md, plots, meta, manifests, stab, abl)
     written.append(atomic_write_text(out_dir / "report.md", report_md))
     named = {mid for mid, _ in record_environments(rec.frame)}
     kept = write_manifests(out_dir, [m for mid, m in manifests.items() if mid in named])
