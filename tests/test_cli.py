@@ -167,7 +167,7 @@ def test_a_run_folders_identity_leaves_out_perturbations_that_are_off() -> None:
     """Folders made before verdict stability existed (no execute.perturb in meta.json) still resume."""
     from hydra import compose, initialize_config_dir
 
-    from graspbench.cli import _identity
+    from graspbench.cli.study import _identity
     from graspbench.config import register_schema
     from graspbench.paths import configs_dir
 
@@ -536,7 +536,7 @@ def test_run_from_config_refuses_an_added_key_too(tmp_path: Path, capsys) -> Non
 
 
 def test_sweep_jobs_with_unfinished_trials_are_found(tmp_path: Path) -> None:
-    from graspbench.cli import _Job, _unfinished
+    from graspbench.cli.study import _Job, _unfinished
     from graspbench.experiment.store import KEY_COLUMNS
 
     key = ("pick_place", "on_table", "mug", None, 0, 0)

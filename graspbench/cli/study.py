@@ -1,24 +1,14 @@
-"""Command-line entry points (thin: configs in, typed settings to plain functions).
+"""``graspbench [overrides]``: run the configured studies (both paper studies by default).
 
-- ``graspbench [overrides]``: run the configured studies (both paper studies by default), append
-  records to the run folder (resuming a previous run of the same study, retrying its errors), then
-  write the tables, plots and report (into ``report/`` in the run folder by default; a folder holding
-  other results only with ``output.overwrite_report=true``). Hydra overrides and ``--multirun`` work
-  as usual; every job is checked first (:func:`precheck`), so bad input stops in one line before
-  anything is created.
-- ``graspbench-report RUN_DIR [--out DIR] [--stability DIR]``: rebuild tables and report from existing
-  records (``records.jsonl`` or ``records.parquet``; RUN_DIR is only read), by default into
-  ``RUN_DIR/report``; with ``--stability`` the executed claims are labelled robust or fragile from
-  the records of a verdict-stability study.
-- ``graspbench-render [--out PNG] [--object NAME]``: write a picture of the default scene
-  (``scene.png`` in the working folder by default); with ``--video [--trial N] [--selection S] ...``
-  an MP4 of one trial executed in physics.
-- ``graspbench-view [--trial N] [--selection S] ...``: replay one executed trial in MuJoCo's viewer.
+Records are appended to the run folder (resuming a previous run of the same study, retrying its
+errors), then the tables, plots and report are written (into ``report/`` in the run folder by
+default; a folder holding other results only with ``output.overwrite_report=true``). Hydra overrides
+and ``--multirun`` work as usual; every job is checked first (:func:`precheck`), so bad input stops
+in one line before anything is created.
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import dataclasses
 import difflib
@@ -30,14 +20,12 @@ import sys
 import time
 import types
 import typing
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from graspbench.cli.messages import PROG, check_writable, fail, say_error, say_warning
 from graspbench.errors import ConfigError, GraspbenchError
-
-_PROG = "graspbench"
 
 _UNCHECKED_FLAGS = ("help", "hydra_help", "cfg", "info", "shell_completion", "experimental_rerun")
 """Hydra flags that run no study composed from the command (they show help, config or information,
@@ -47,40 +35,12 @@ _NOT_IDENTITY = ("hydra", "output", "executor", "trials", "name")
 """Top-level keys that say how, where and how long to run, not which study a run folder holds."""
 
 
-def _say_error(msg: str, prog: str = _PROG) -> None:
-    """Print ``<prog>: error: <msg>`` as one line on stderr."""
-    print(f"{prog}: error: {' '.join(str(msg).split())}", file=sys.stderr)
-
-
-def _say_warning(msg: str, prog: str = _PROG) -> None:
-    """Print ``<prog>: warning: <msg>`` as one line on stderr."""
-    print(f"{prog}: warning: {' '.join(str(msg).split())}", file=sys.stderr)
-
-
-def _fail(msg: str, code: int = 2, prog: str = _PROG) -> NoReturn:
-    """Print ``<prog>: error: <msg>`` as one line on stderr and exit with ``code``."""
-    _say_error(msg, prog)
-    sys.exit(code)
-
-
-def _check_writable(path: Path, what: str) -> None:
-    """Check that ``path`` is a writable folder or could be created as one (see
-    :func:`graspbench.experiment.folders.check_writable`: it really tries, leaving nothing behind).
-
-    Raises:
-        GraspbenchError: Naming the folder and why it cannot be written.
-    """
-    from graspbench.experiment.folders import check_writable
-
-    check_writable(path, what)
-
-
 def _say_cut_off_record(store: Any) -> None:
     """Say in one line that a run folder's records end with a cut-off write, which the run discards."""
     from graspbench.experiment.store import RECORDS_FILE
 
     if store.incomplete_record:
-        _say_warning(
+        say_warning(
             f"{store.path / RECORDS_FILE} ends with {store.incomplete_record}: a write cut off when an "
             "earlier run was stopped; it is discarded and its trial runs again"
         )
@@ -244,8 +204,8 @@ def _check_outputs(cfg: Any, study: Any) -> dict[str, Any]:
     from graspbench.experiment.store import META_FILE, RecordStore
 
     run_dir, report_dir = Path(study.run_dir), Path(study.report_dir)
-    _check_writable(run_dir, "run folder")  # both checked before either is created
-    _check_writable(report_dir, "report folder")
+    check_writable(run_dir, "run folder")  # both checked before either is created
+    check_writable(report_dir, "report folder")
     check_run_folder(run_dir)
     if (run_dir / META_FILE).is_file():  # a run folder of another study is refused before anything runs
         RecordStore(run_dir, settings=_identity(cfg), read_only=True)
@@ -386,27 +346,27 @@ def run_from_config(cfg: Any) -> int:
         claim_report_folder(report_dir, owner)
         written = write_report(frame, report_dir, meta=meta, manifests=manifests)
     except GraspbenchError as exc:
-        _say_error(str(exc))
+        say_error(str(exc))
         return 2
     except KeyboardInterrupt:
-        print(f"{_PROG}: interrupted; finished trials are kept and a rerun resumes", file=sys.stderr)
+        print(f"{PROG}: interrupted; finished trials are kept and a rerun resumes", file=sys.stderr)
         return 130
     retried = f" ({summary.n_retried} retried after an error)" if summary.n_retried else ""
     print(
-        f"{_PROG}: {summary.n_run} trials run{retried}, {summary.n_skipped} resumed, {summary.n_errors} "
+        f"{PROG}: {summary.n_run} trials run{retried}, {summary.n_skipped} resumed, {summary.n_errors} "
         f"errors, {wall:.1f} s; {_success_by_selection(frame)}"
     )
-    print(f"{_PROG}: records in {run_dir}, tables and report in {report_dir} ({len(written)} files)")
+    print(f"{PROG}: records in {run_dir}, tables and report in {report_dir} ({len(written)} files)")
     mixed = environments_warning(frame, manifests)
     if mixed:
-        print(f"{_PROG}: warning: {mixed}", file=sys.stderr)
+        print(f"{PROG}: warning: {mixed}", file=sys.stderr)
     errors = frame[frame["failure_reason"].fillna("").eq("error")]
     if errors.empty:
         return 0
     n_failed = len(errors.drop_duplicates(list(errors.columns[:6])))
     first = errors["error"].dropna()
     log = _hydra_log()
-    _say_error(
+    say_error(
         f"{n_failed} of {len(study.keys)} trials raised an error"
         + (f" (first: {first.iloc[0]})" if not first.empty else "")
         + (f"; tracebacks in {log}" if log else "")
@@ -604,7 +564,7 @@ def _check_job(config_name: str, overrides: list[str], num: int | None) -> _Job:
     study = study_from_config(cfg)
     run_dir = Path(study.run_dir)
     _check_outputs(cfg, study)
-    _check_writable(hydra_dir, "Hydra output folder (hydra.run.dir / hydra.sweep.dir)")
+    check_writable(hydra_dir, "Hydra output folder (hydra.run.dir / hydra.sweep.dir)")
     _check_user_rules(study)
     return _Job(
         Path(os.path.abspath(run_dir)),
@@ -753,7 +713,7 @@ def _unfinished(jobs: Sequence[_Job]) -> list[Path]:
 
 
 def _usage_error(message: str) -> NoReturn:
-    _fail(f"{message} (see {_PROG} --help)")
+    fail(f"{message} (see {PROG} --help)")
 
 
 def main() -> None:
@@ -773,7 +733,7 @@ def main() -> None:
 
     register_schema()
     parser = get_args_parser()
-    parser.prog = _PROG
+    parser.prog = PROG
     parser.error = _usage_error  # type: ignore[method-assign]
     args = parser.parse_args(sys.argv[1:])
     jobs: list[_Job] = []
@@ -788,7 +748,7 @@ def main() -> None:
                 config_dir=args.config_dir,
             )
         except GraspbenchError as exc:
-            _fail(str(exc))
+            fail(str(exc))
     elif not multirun:  # --cfg, --help, ...: Hydra composes the command unchecked, object=NAME included
         _register_objects(
             args.overrides,
@@ -811,400 +771,15 @@ def main() -> None:
             try:
                 stack.enter_context(_ray_connection("ray", *next(iter(on_ray))))
             except GraspbenchError as exc:
-                _fail(str(exc))
+                fail(str(exc))
         _app()
     if multirun and jobs:
         unfinished = _unfinished(jobs)
         if unfinished or any(codes):
             n = max(len(unfinished), sum(1 for c in codes if c))
-            _fail(
+            fail(
                 f"{n} of {len(jobs)} sweep jobs did not finish every trial"
                 + (f" ({', '.join(str(p) for p in unfinished)})" if unfinished else "")
                 + "; rerun the same command to retry them",
                 code=max([1, *codes]),
             )
-
-
-class _OneLineParser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line, ``<prog>: error: <message>``, exit 2."""
-
-    def error(self, message: str) -> NoReturn:
-        _fail(f"{message} (see {self.prog} --help)", prog=self.prog)
-
-
-def report_main(argv: list[str] | None = None) -> None:
-    """``graspbench-report RUN_DIR [--out DIR] [--ompl-log DIR] [--stability DIR] [--ablation NAME=DIR]
-    [--overwrite]``: a report.
-
-    RUN_DIR holds ``records.jsonl`` (a run folder) or ``records.parquet`` (e.g. the committed
-    ``results/paper``); it is only read. The report goes to ``--out``, by default ``RUN_DIR/report``.
-    ``--stability DIR`` reads the records of a verdict-stability study (``execute.perturb.k > 0``,
-    e.g. ``+experiment=verdict_stability``) and labels each claim on executed success robust or
-    fragile by its decision on their perturbed success (:mod:`graspbench.report.stability`).
-    ``--ablation NAME=DIR`` (repeatable) reads the records of the study with one protocol choice
-    changed, on some of its trials, and report.md says which claims that choice decides
-    (:mod:`graspbench.report.ablation`).
-    ``--ompl-log DIR`` writes the records' OMPL runs as OMPL benchmark logs into DIR instead (one line
-    per file; :func:`graspbench.report.write_ompl_logs`), and the report too when ``--out`` is given.
-    A report folder that holds a README, the records of another study or another study's report
-    (such as the committed ``results/paper/``, or ``results/paper/report`` inside it) is refused
-    unless ``--overwrite`` is given. Bad input (no folder, no or empty records, records without
-    OMPL runs, stability records without perturbed executions, an ablation that is not NAME=DIR or
-    shares no trial with the study, an unwritable or refused output
-    folder) stops with one line on stderr and exit status 2, before any output folder is created.
-    """
-
-    from graspbench.experiment.folders import check_report_folder, claim_report_folder, report_owner
-    from graspbench.experiment.store import KEY_COLUMNS, read_records, stored_settings
-    from graspbench.provenance import read_manifests
-    from graspbench.report import (
-        environments_warning,
-        load_paper_tables,
-        prepare_records,
-        recorded_machine,
-        write_ompl_logs,
-        write_report,
-    )
-    from graspbench.report.ablation import pair_ablations
-
-    prog = "graspbench-report"
-    ap = _OneLineParser(prog=prog, description="Tables, plots and report.md from the records of a study.")
-    ap.add_argument("run_dir", type=Path, help="folder holding records.jsonl or records.parquet (only read)")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default: RUN_DIR/report)")
-    ap.add_argument(
-        "--ompl-log",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="write the records' OMPL runs as OMPL benchmark logs into DIR (for ompl_benchmark_statistics "
-        "and Planner Arena) instead of the report; with --out, the report as well",
-    )
-    ap.add_argument(
-        "--stability",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="records of a verdict-stability study (execute.perturb.k > 0, only read): label each executed "
-        "claim robust or fragile by its decision on their perturbed success",
-    )
-    ap.add_argument(
-        "--ablation",
-        action="append",
-        default=[],
-        metavar="NAME=DIR",
-        help="records of the study with one protocol choice changed, on some of its trials (only read; "
-        "repeatable): report.md compares success and claims on the shared trials",
-    )
-    ap.add_argument(
-        "--overwrite",
-        action="store_true",
-        help="write the report even into a folder holding a README, another study's records or report",
-    )
-    args = ap.parse_args(argv)
-    out: Path = args.out if args.out is not None else args.run_dir / "report"
-    report = args.ompl_log is None or args.out is not None
-    writing = f"the report in {out}"
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            frame = read_records(args.run_dir)
-        for w in caught:  # e.g. an incomplete last record: one line each, the report goes on
-            _say_warning(str(w.message), prog)
-        records = prepare_records(frame)
-        manifests = read_manifests(args.run_dir)
-        stability = None
-        if args.stability is not None:
-            stability = prepare_records(read_records(args.stability))
-            if not stability.perturbed:
-                raise GraspbenchError(
-                    f"--stability {args.stability}: its records hold no perturbed executions (made with "
-                    "execute.perturb.k=0); give the run folder of a study made with execute.perturb.k > 0, "
-                    "e.g. +experiment=verdict_stability"
-                )
-        ablations = {}
-        for item in args.ablation:
-            name, sep, folder = item.partition("=")
-            if not sep or not name or not folder:
-                raise GraspbenchError(
-                    f"--ablation {item!r}: expected NAME=DIR, e.g. one_guess=runs/one_guess"
-                )
-            if name in ablations:
-                raise GraspbenchError(f"--ablation {name!r} is given twice")
-            ablations[name] = read_records(Path(folder))
-        pair_ablations(records, ablations)  # each shares trials with the study, before any output
-        if args.ompl_log is not None:
-            _check_writable(args.ompl_log, "OMPL log folder")
-        settings = stored_settings(args.run_dir)  # the study's settings, when RUN_DIR is a run folder
-        owner = report_owner(settings, args.run_dir)
-        if report:
-            paper = load_paper_tables()
-            try:
-                _check_writable(out, "report folder")
-            except GraspbenchError as exc:
-                hint = "" if args.out is not None else "; pass --out DIR to write the report elsewhere"
-                raise GraspbenchError(f"{exc}{hint}") from None
-            check_report_folder(
-                out, owner, overwrite=args.overwrite, option="--overwrite", elsewhere="--out DIR"
-            )
-        if args.ompl_log is not None:
-            writing = f"the OMPL logs in {args.ompl_log}"
-            logs = write_ompl_logs(
-                records, args.ompl_log, settings=settings, machine=recorded_machine(args.run_dir)
-            )
-            for path in logs:
-                print(f"{prog}: {path}")
-        if report:
-            writing = f"the report in {out}"
-            command = " ".join([prog, *(argv if argv is not None else sys.argv[1:])])
-            claim_report_folder(out, owner)
-            written = write_report(
-                records,
-                out,
-                paper=paper,
-                meta={"command": command},
-                manifests=manifests,
-                stability=stability,
-                ablations=ablations,
-            )
-    except GraspbenchError as exc:
-        _fail(str(exc), prog=prog)
-    except OSError as exc:  # a write failing half-way (disk full, ...)
-        _fail(f"cannot write {writing}: {exc.strerror or exc}", prog=prog)
-    if report:
-        trials = len(frame[list(KEY_COLUMNS)].drop_duplicates())
-        print(f"{prog}: {len(records)} records of {trials} trials -> {out} ({len(written)} files)")
-    mixed = environments_warning(records.frame, manifests)
-    if mixed:
-        _say_warning(mixed, prog)
-
-
-def _check_file_target(path: Path, suffix: str) -> None:
-    """Refuse an output file path that cannot be written, without creating anything.
-
-    Raises:
-        GraspbenchError: ``path`` does not end in ``suffix``, is a folder, or its folder cannot be written.
-    """
-    if path.suffix.lower() != suffix:
-        raise GraspbenchError(f"--out {path} must name a {suffix} file")
-    if path.is_dir():
-        raise GraspbenchError(f"--out {path} is a folder; name a {suffix} file")
-    _check_writable(path.absolute().parent, "folder of --out")
-
-
-def _check_png_target(path: Path) -> None:
-    """Refuse an output picture path that cannot be written, without creating anything.
-
-    Raises:
-        GraspbenchError: ``path`` is not a ``.png`` name, is a folder, or its folder cannot be written.
-    """
-    _check_file_target(path, ".png")
-
-
-_TRIAL_OPTIONS = ("task", "variant", "receiver", "trial", "seed", "selection", "fps", "speed", "size")
-"""Options of ``graspbench-render`` that only a video uses (``dest`` names)."""
-
-
-def _add_trial_options(ap: argparse.ArgumentParser) -> None:
-    """The options naming one executed trial (``graspbench-render --video``, ``graspbench-view``)."""
-    ap.add_argument("--task", choices=("pick_place", "pour"), default=None, help="task (default: pick_place)")
-    ap.add_argument(
-        "--variant", default=None, help="task variant (default: on_table for pick_place, pour for pour)"
-    )
-    ap.add_argument("--receiver", default=None, help="receiver of a pour (default: red_cup)")
-    ap.add_argument("--trial", type=int, default=None, help="trial index (default: 0)")
-    ap.add_argument("--seed", type=int, default=None, help="study seed (default: 0)")
-    ap.add_argument("--selection", default=None, help="selection whose plan is executed (default: avg)")
-    ap.add_argument("--speed", type=float, default=None, help="simulated seconds per second shown (1)")
-
-
-def _add_object_options(ap: argparse.ArgumentParser, default: str) -> None:
-    """``--object NAME`` and ``--object-dir DIR`` (the ``object_dirs`` setting of a study)."""
-    ap.add_argument("--object", default=None, help=f"object ({default})")
-    ap.add_argument(
-        "--object-dir",
-        dest="object_dirs",
-        action="append",
-        type=Path,
-        default=[],
-        metavar="DIR",
-        help="a further folder of object YAMLs, as object_dirs of a study (repeatable)",
-    )
-
-
-def _object_dirs(args: argparse.Namespace) -> tuple[str, ...]:
-    """The ``--object-dir`` folders, absolute; a missing one is refused in one line.
-
-    Raises:
-        GraspbenchError: A folder does not exist.
-    """
-    for d in args.object_dirs:
-        if not d.is_dir():
-            raise GraspbenchError(f"--object-dir {d}: no such folder (paths are relative to {Path.cwd()})")
-    return tuple(str(d.resolve()) for d in args.object_dirs)
-
-
-def _trial_settings(args: argparse.Namespace) -> tuple[Any, Any]:
-    """The study settings and the key of the trial the options name, checked before any work.
-
-    Raises:
-        GraspbenchError: A bad folder, an unknown name, a name defined twice, or an object that
-            lacks the task's role.
-    """
-    from graspbench.experiment.settings import StudySettings
-    from graspbench.tasks.conditions import validate_condition
-
-    settings = StudySettings(object_dirs=_object_dirs(args))
-    key = _trial_key(args)
-    validate_condition(key.task, key.variant, key.object, key.receiver, settings.object_dirs)
-    return settings, key
-
-
-def _trial_key(args: argparse.Namespace) -> Any:
-    """The TrialKey the trial options name (defaults filled in)."""
-    from graspbench.experiment.key import TrialKey
-
-    task = args.task or "pick_place"
-    pour = task == "pour"
-    return TrialKey(
-        task=task,
-        variant=args.variant or ("pour" if pour else "on_table"),
-        object=args.object or ("white_cup" if pour else "master_chef_can"),
-        receiver=(args.receiver or "red_cup") if pour else args.receiver,
-        trial=0 if args.trial is None else args.trial,
-        seed=0 if args.seed is None else args.seed,
-    )
-
-
-def _frame_size(text: str) -> tuple[int, int]:
-    """``WIDTHxHEIGHT`` -> (width, height) [px]."""
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
-    if not m:
-        raise GraspbenchError(f"--size {text!r} must be WIDTHxHEIGHT in pixels, e.g. 640x480")
-    return int(m.group(1)), int(m.group(2))
-
-
-def _render_video(args: argparse.Namespace, prog: str) -> str:
-    """``graspbench-render --video``: check all input, record the trial, write the MP4 (and poster)."""
-    import math
-
-    from graspbench.viz.replay import record_trial
-    from graspbench.viz.video import TABLE_CAMERA, check_size, render_poster, render_video
-
-    settings, key = _trial_settings(args)
-    selection = args.selection or "avg"
-    out: Path = args.out or Path(f"{key.task}_{key.object}_trial{key.trial}_{selection}.mp4")
-    fps = 30.0 if args.fps is None else args.fps
-    speed = 1.0 if args.speed is None else args.speed
-    width, height = _frame_size(args.size or "640x480")
-    check_size(width, height)
-    if not (math.isfinite(fps) and 0 < fps <= 120):
-        raise GraspbenchError(f"--fps must be in (0, 120], got {args.fps}")
-    if not (math.isfinite(speed) and 0 < speed <= 100):
-        raise GraspbenchError(f"--speed must be in (0, 100], got {args.speed}")
-    _check_file_target(out, ".mp4")
-    if args.poster is not None:
-        try:
-            _check_png_target(args.poster)
-        except GraspbenchError as exc:
-            raise GraspbenchError(str(exc).replace("--out", "--poster")) from None
-    rec = record_trial(settings, key, selection)
-    camera = args.camera or TABLE_CAMERA
-    video = render_video(rec, out, fps=fps, speed=speed, width=width, height=height, camera=camera)
-    wrote = f"wrote {video.path} ({video.frames} frames, {video.seconds:.1f} s)"
-    if args.poster is not None:
-        wrote += f" and {render_poster(rec, args.poster, width, height, camera)}"
-    return f"{wrote}: {rec.summary()}"
-
-
-def render_main(argv: list[str] | None = None) -> None:
-    """``graspbench-render``: a PNG of the default scene, or with ``--video`` an MP4 of one executed trial.
-
-    Without ``--video`` it writes ``scene.png`` in the working folder unless ``--out`` names another
-    file (the README's picture is regenerated with ``--out results/scene.png``). With ``--video`` it
-    runs one trial (``--task``, ``--object``, ``--trial``, ...), executes the plan of ``--selection``
-    in physics and writes an MP4 of it (``<task>_<object>_trial<N>_<selection>.mp4`` unless ``--out``
-    names one), and with ``--poster FILE.png`` a poster frame. ``MUJOCO_GL=egl`` renders headless.
-    Bad input, an unknown selection and a selection without a valid plan stop with one line on
-    stderr and exit status 2, before anything is written.
-    """
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported
-    from graspbench.viz.render import DEFAULT_OBJECT, render_default_scene
-
-    prog = "graspbench-render"
-    description = (
-        "A PNG of the default scene (the arm at home, an object on the table), "
-        "or with --video an MP4 of one trial executed in physics."
-    )
-    ap = _OneLineParser(prog=prog, description=description)
-    ap.add_argument(
-        "--out", type=Path, default=None, help="PNG file (default: scene.png), or MP4 file with --video"
-    )
-    _add_object_options(ap, f"{DEFAULT_OBJECT}; white_cup for a pour")
-    ap.add_argument("--video", action="store_true", help="write an MP4 of one trial executed in physics")
-    _add_trial_options(ap)
-    ap.add_argument("--fps", type=float, default=None, help="video frames per second (default: 30)")
-    ap.add_argument("--size", default=None, help="video frame size WIDTHxHEIGHT (default: 640x480)")
-    ap.add_argument("--camera", default=None, help="'table' (default) or a scene camera (overview, front)")
-    ap.add_argument("--poster", type=Path, default=None, help="with --video: also write a poster frame PNG")
-    args = ap.parse_args(argv)
-    try:
-        if args.video:
-            done = _render_video(args, prog)
-        else:
-            used = [f"--{d}" for d in (*_TRIAL_OPTIONS, "camera", "poster") if getattr(args, d) is not None]
-            if used:
-                verb = "needs" if len(used) == 1 else "need"
-                raise GraspbenchError(
-                    f"{', '.join(used)} {verb} --video (without it, a scene PNG is written)"
-                )
-            from graspbench.world.catalog import object_file
-
-            out: Path = args.out or Path("scene.png")
-            dirs = _object_dirs(args)
-            name = args.object or DEFAULT_OBJECT
-            object_file(name, dirs)  # an unknown name, or one defined twice, before anything is written
-            _check_png_target(out)
-            done = f"wrote {render_default_scene(out, name, dirs)}"
-    except GraspbenchError as exc:
-        _fail(str(exc), prog=prog)
-    except OSError as exc:
-        _fail(f"cannot write {args.out}: {exc.strerror or exc}", prog=prog)
-    print(f"{prog}: {done}")
-
-
-def view_main(argv: list[str] | None = None) -> None:
-    """``graspbench-view``: replay one executed trial in MuJoCo's viewer.
-
-    Takes the trial options of ``graspbench-render --video`` (``--task``, ``--object``, ``--trial``,
-    ``--selection``, ...) and ``--speed``. Without a display, an unknown selection or a selection
-    without a valid plan it stops with one line on stderr and exit status 2.
-    """
-    from graspbench.viz.view import display_problem, view_recording
-
-    prog = "graspbench-view"
-    ap = _OneLineParser(prog=prog, description="Replay one trial executed in physics in MuJoCo's viewer.")
-    _add_object_options(ap, "master_chef_can; white_cup for a pour")
-    _add_trial_options(ap)
-    args = ap.parse_args(argv)
-    argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        settings, key = _trial_settings(args)  # names and folders first, with or without a display
-        speed = 1.0 if args.speed is None else args.speed
-        if not (speed > 0 and speed <= 100):
-            raise GraspbenchError(f"--speed must be in (0, 100], got {args.speed}")
-        if problem := display_problem():
-            video = " ".join(["graspbench-render --video", *argv])
-            raise GraspbenchError(f"{problem}; write a video instead: {video}")
-        from graspbench.viz.replay import record_trial
-
-        rec = record_trial(settings, key, args.selection or "avg")
-        print(f"{prog}: {rec.summary()}", flush=True)
-        view_recording(rec, speed, say=lambda message: print(f"{prog}: {message}", flush=True))
-    except GraspbenchError as exc:
-        _fail(str(exc), prog=prog)
-    except KeyboardInterrupt:  # Ctrl+C in the terminal closes the viewer
-        sys.exit(130)
-
-
-if __name__ == "__main__":
-    main()
