@@ -16,6 +16,12 @@ grasp share its plan) and physics execution (once per distinct executed grasp)::
 
     .venv/bin/python scripts/study_cost.py results/paper --split
 
+With ``--model`` it prints the cost per unit of work instead (ranking per trial, planning per plan,
+execution per simulated second, by task) and the wall time projected from it on 1, 2 and all
+cores::
+
+    .venv/bin/python scripts/study_cost.py results/paper --model
+
 With ``--readme FILE`` it rewrites the blocks of FILE that these figures generate (the main job's
 cost in the README: ``<!-- main-job-cost: ... -->`` and ``<!-- main-job-split: ... -->``) from a
 results folder: its records' clocks and the wall time and workers its ``report.md`` recorded::
@@ -68,6 +74,61 @@ def split(records: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index("task")
 
 
+def cost_model(records: pd.DataFrame) -> pd.DataFrame:
+    """The study's cost per unit of work, by task: what a projection of another study's time needs.
+
+    Per task: trials; ranking [s per trial]; distinct plans per trial and planning [s per plan];
+    executions per trial, simulated time per execution [s] and the execution's cost per simulated
+    second [worker-s per simulated s] (the inverse of its speed: 0.03 is 33× real time).
+
+    Args:
+        records: One row per trial × selection (as :func:`split`; ``exec_sim_s`` where executed).
+
+    Returns:
+        One row per task.
+    """
+    df = records.fillna({"receiver": ""})
+    rows = []
+    for task, g in df.groupby("task", sort=False):
+        n = len(g.drop_duplicates(TRIAL))
+        plans = g[g["grasp_id"] >= 0].drop_duplicates([*TRIAL, "grasp_id"])
+        runs = plans[plans["exec_wall_s"].notna()] if "exec_wall_s" in plans.columns else plans.iloc[0:0]
+        sim = float(runs["exec_sim_s"].sum()) if len(runs) else 0.0
+        rows.append(
+            {
+                "task": task,
+                "trials": n,
+                "ranking_s": float(g.groupby(TRIAL, sort=False)["rank_time_s"].max().mean()),
+                "plans_per_trial": len(plans) / n,
+                "s_per_plan": float(plans["plan_time_s"].mean()) if len(plans) else 0.0,
+                "executions_per_trial": len(runs) / n,
+                "sim_s_per_execution": sim / len(runs) if len(runs) else 0.0,
+                "cost_per_sim_s": float(runs["exec_wall_s"].sum()) / sim if sim > 0 else 0.0,
+            }
+        )
+    return pd.DataFrame(rows).set_index("task")
+
+
+def projected_wall(model: pd.DataFrame, workers: int, trials: dict[str, int] | None = None) -> float:
+    """Wall time [s] of a study projected from :func:`cost_model`: each task's trials times its cost
+    per trial (ranking, plans × their time, executions × simulated time × cost per simulated second),
+    shared by ``workers`` worker processes.
+
+    Args:
+        model: :func:`cost_model` of a measured study.
+        workers: Worker processes of the projected run.
+        trials: Trials per task of the projected study (default: the measured study's).
+    """
+    m = model
+    per_trial = (
+        m["ranking_s"]
+        + m["plans_per_trial"] * m["s_per_plan"]
+        + m["executions_per_trial"] * m["sim_s_per_execution"] * m["cost_per_sim_s"]
+    )
+    n = m["trials"] if trials is None else pd.Series(trials).reindex(m.index).fillna(0)
+    return float((per_trial * n).sum()) / max(workers, 1)
+
+
 README_BLOCKS = ("main-job-cost", "main-job-split")
 """The README blocks :func:`readme_blocks` generates, by tag."""
 
@@ -114,7 +175,8 @@ def readme_blocks(folder: Path, records: pd.DataFrame | None = None) -> dict[str
     """
     from graspbench.experiment.store import read_records
 
-    table = split(read_records(folder) if records is None else records)
+    records = read_records(folder) if records is None else records
+    table = split(records)
     wall, workers, cpus = recorded_run(folder)
     where = folder.as_posix().rstrip("/")
     tasks = [t for t in table.index if t != "all"]
@@ -144,6 +206,16 @@ def readme_blocks(folder: Path, records: pd.DataFrame | None = None) -> dict[str
         + " |"
         for t in tasks
     ]
+    model = cost_model(records)
+    speeds = "; ".join(
+        f"{TASK_NAMES.get(t, t)} {model.loc[t, 'executions_per_trial']:.2f} executions per trial of "
+        f"{model.loc[t, 'sim_s_per_execution']:.1f} simulated s, each simulated s costing "
+        f"{model.loc[t, 'cost_per_sim_s'] * 1000:.1f} worker-ms "
+        f"({1 / model.loc[t, 'cost_per_sim_s']:.0f} times real time)"
+        for t in tasks
+        if model.loc[t, "cost_per_sim_s"] > 0
+    )
+    projected = projected_wall(model, workers)
     physics = sum(w["execution"] for w in worker_s.values())
     tail = f"That is {every['worker_h']:.2f} worker-hours, {_percent(physics / total_s)} of it physics"
     if "pour" in tasks and physics > 0:
@@ -160,6 +232,13 @@ def readme_blocks(folder: Path, records: pd.DataFrame | None = None) -> dict[str
             *rows,
             "",
             tail + ".",
+            "",
+            _wrap(
+                f"As a cost model (`scripts/study_cost.py {where} --model`): {speeds}. Projected from "
+                f"it, the study takes {projected:,.0f} s on {workers} workers; the run took {wall:,.0f} s "
+                f"({wall / projected:.2f} times the projection: pool start-up, the report, the workers' idle "
+                "end)."
+            ),
         ]
     )
     return {"main-job-cost": main_cost, "main-job-split": main_split}
@@ -194,8 +273,9 @@ def write_readme_blocks(folder: Path, readme: Path) -> list[str]:
     return changed
 
 
-def print_split(folder: Path) -> int:
-    """Print :func:`split` of the records in ``folder`` (one line on an unreadable folder)."""
+def print_split(folder: Path, model: bool = False) -> int:
+    """Print :func:`split` of the records in ``folder``, or with ``model`` :func:`cost_model` and the
+    projected wall time on 1, 2 and all cores (one line on an unreadable folder)."""
     from graspbench.errors import GraspbenchError
     from graspbench.experiment.store import read_records
 
@@ -204,6 +284,13 @@ def print_split(folder: Path) -> int:
     except GraspbenchError as e:
         print(f"study_cost: {e}", file=sys.stderr)
         return 1
+    if model:
+        cm = cost_model(records)
+        print(f"cost model, from the records' clocks ({folder}):")
+        print(cm.round(4).to_string())
+        for workers in sorted({1, 2, os.cpu_count() or 1}):
+            print(f"projected wall time on {workers} worker(s): {projected_wall(cm, workers):,.0f} s")
+        return 0
     table = split(records)
     print(f"worker-seconds per trial, from the records' clocks ({folder}):")
     print(table.to_string())
@@ -216,6 +303,11 @@ def main() -> int:
     ap.add_argument("--wall", type=float, help="the job's wall time [s]")
     ap.add_argument("--workers", type=int, default=0, help="worker processes (0: all cores)")
     ap.add_argument("--split", action="store_true", help="where a worker's time went, from the records")
+    ap.add_argument(
+        "--model",
+        action="store_true",
+        help="cost per unit of work (plan, simulated second) from the records, and projected wall times",
+    )
     ap.add_argument(
         "--readme",
         type=Path,
@@ -231,8 +323,8 @@ def main() -> int:
             return 1
         print(f"study_cost: {args.readme}: {', '.join(changed) or 'no block'} changed")
         return 0
-    if args.split:
-        return print_split(args.run_dir)
+    if args.split or args.model:
+        return print_split(args.run_dir, model=args.model)
     if args.wall is None:
         print(
             "study_cost: give the job's --wall time, or --split to read the records' clocks", file=sys.stderr

@@ -103,3 +103,32 @@ def test_the_recorded_run_is_read_from_report_md(tmp_path: Path) -> None:
     (tmp_path / "report.md").write_text("- **command**: graspbench\n")
     with pytest.raises(ValueError, match="no wall_time_s"):
         recorded_run(tmp_path)
+
+
+def test_the_cost_model_projects_the_split_it_comes_from() -> None:
+    """Per task: ranking per trial, planning per distinct plan, execution per simulated second; the
+    projection from them is the records' worker-seconds shared by the workers."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import pandas as pd
+    from study_cost import cost_model, projected_wall, split
+
+    key = {"task": "pour", "variant": "pour", "object": "can", "receiver": "cup", "seed": 0}
+    rows = [
+        {**key, "trial": 0, "selection": "start", "grasp_id": 3, "rank_time_s": 0.2, "plan_time_s": 1.0,
+         "exec_wall_s": 2.0, "exec_sim_s": 50.0},
+        {**key, "trial": 0, "selection": "avg", "grasp_id": 3, "rank_time_s": 0.2, "plan_time_s": 1.0,
+         "exec_wall_s": 2.0, "exec_sim_s": 50.0},
+        {**key, "trial": 0, "selection": "worst", "grasp_id": 7, "rank_time_s": 0.2, "plan_time_s": 3.0,
+         "exec_wall_s": None, "exec_sim_s": None},
+        {**key, "trial": 1, "selection": "start", "grasp_id": 4, "rank_time_s": 0.4, "plan_time_s": 2.0,
+         "exec_wall_s": 4.0, "exec_sim_s": 50.0},
+    ]  # fmt: skip
+    df = pd.DataFrame(rows)
+    m = cost_model(df).loc["pour"]
+    assert m["trials"] == 2 and m["ranking_s"] == pytest.approx(0.3)
+    assert m["plans_per_trial"] == 1.5 and m["s_per_plan"] == pytest.approx(2.0)
+    assert m["executions_per_trial"] == 1.0 and m["sim_s_per_execution"] == 50.0
+    assert m["cost_per_sim_s"] == pytest.approx(6.0 / 100.0)
+    worker_s = split(df).loc["pour", "total"] * 2
+    assert projected_wall(cost_model(df), workers=2) == pytest.approx(worker_s / 2)
+    assert projected_wall(cost_model(df), workers=1, trials={"pour": 4}) == pytest.approx(2 * worker_s)
