@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from graspbench import spatial
 from graspbench.errors import ConfigError, UnknownNameError
 from graspbench.spatial import rot_z
 from graspbench.tasks.conditions import role_object
@@ -12,6 +13,7 @@ from graspbench.tasks.pour import (
     RECEIVER_CLEARANCE,
     PourConfig,
     PourGeometry,
+    _posed_deficit,
     clearance_deficit,
     emptying_path,
     hand_goal_frames,
@@ -203,6 +205,27 @@ def test_the_clearance_deficit_is_the_largest_rise_of_any_point_to_the_last_bit(
         clearance = float(rng.uniform(0.0, 0.03))
         literal = _deficit_point_by_point(W, c, g, clearance)
         np.testing.assert_array_equal(clearance_deficit(W, c, g, clearance), literal)
+
+
+def test_poses_clear_by_their_hull_rise_by_exactly_what_every_point_gives() -> None:
+    """The posed outline's deficit (poses whose lowest hull vertex clears the rim are not evaluated
+    point by point) equals the point-by-point deficit of every pose to the last bit, for poses
+    high above, just above, at and under the receiver's rim."""
+    g = PourGeometry.of(load_object("pringles"), load_object("red_bowl"))
+    c = np.array([0.6, -0.3, 0.72])
+    rng = np.random.default_rng(11)
+    n = 400
+    R = np.stack([spatial.rpy_to_R(*a) for a in rng.uniform(-np.pi, np.pi, (n, 3))])
+    t = c + np.column_stack([rng.normal(0.0, 0.08, (n, 2)), rng.uniform(-0.05, 0.35, n)])
+    floor = c[2] + g.receiver_height + 0.01 + g.outline_gap
+    lowest = (g.outline @ R[:, 2, :].T).min(axis=0) + t[:, 2]
+    t[:20, 2] += floor - lowest[:20] + 1e-12  # the lowest point a hair above the floor
+    t[20:40, 2] += floor - lowest[20:40]  # on it
+    W = g.outline @ R.transpose(0, 2, 1) + t[:, None]
+    expected = clearance_deficit(W, c, g, 0.01)
+    got = _posed_deficit(g.outline, R, t, c, g, 0.01)
+    np.testing.assert_array_equal(got, expected)
+    assert 50 < np.count_nonzero(expected == 0.0) < n - 50  # both kinds well represented
 
 
 def test_an_upright_pouring_pose_needs_no_tilt() -> None:

@@ -257,6 +257,25 @@ def clearance_deficit(
 
 
 _POSES_PER_CHUNK = 16  # poses whose outline points are evaluated together (temporaries in cache)
+_CLEAR_TOL = 1e-9  # [m] room above the receiver's rim for a pose to be clear by its hull alone
+
+_HULLS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+"""Convex hull vertices of an outline, keyed by the outline array's id (the entry keeps it alive)."""
+
+
+def _hull(outline: np.ndarray) -> np.ndarray:
+    """The outline's points on its convex hull (all of them when it has no 3-D hull)."""
+    hit = _HULLS.get(id(outline))
+    if hit is not None and hit[0] is outline:
+        return hit[1]
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        vertices = np.ascontiguousarray(outline[ConvexHull(outline).vertices])
+    except (QhullError, ValueError):
+        vertices = outline
+    _HULLS[id(outline)] = (outline, vertices)
+    return vertices
 
 
 def _posed_deficit(
@@ -268,12 +287,22 @@ def _posed_deficit(
     clearance: float,
 ) -> np.ndarray:
     """:func:`clearance_deficit` of the outline posed at (P, 3, 3) rotations and (P, 3) origins,
-    a few poses at a time (the same values, without the (P, V, 3) array of all points at once)."""
-    out = np.empty(R.shape[0])
-    for i in range(0, R.shape[0], _POSES_PER_CHUNK):
-        j = i + _POSES_PER_CHUNK
-        W = outline @ R[i:j].transpose(0, 2, 1) + t[i:j, None]
-        out[i:j] = clearance_deficit(W, p_receiver, geometry, clearance)
+    a few poses at a time (the same values, without the (P, V, 3) array of all points at once).
+
+    A pose whose lowest hull vertex is above the receiver's rim plus the clearances (the higher of
+    the two floors) rises by exactly 0 and is not evaluated point by point: the lowest point of a
+    point set is a vertex of its hull, and the room asked (:data:`_CLEAR_TOL`) is far above the
+    rounding of one point's height.
+    """
+    out = np.zeros(R.shape[0])
+    c = np.asarray(p_receiver, dtype=float)
+    floor = c[2] + geometry.receiver_height + clearance + geometry.outline_gap
+    z_low = (_hull(outline) @ R[:, 2, :].T).min(axis=0, initial=np.inf) + t[:, 2]
+    rest = np.nonzero(~(z_low >= floor + _CLEAR_TOL))[0]
+    for i in range(0, rest.size, _POSES_PER_CHUNK):
+        k = rest[i : i + _POSES_PER_CHUNK]
+        W = outline @ R[k].transpose(0, 2, 1) + t[k, None]
+        out[k] = clearance_deficit(W, c, geometry, clearance)
     return out
 
 
