@@ -84,9 +84,10 @@ ROBOT_EXEC_FIELDS: tuple[str, ...] = (
     "acceleration_limits",
     "finger_torque_proximal",
     "finger_torque_distal",
+    "place_stop",
 )
-"""Execution settings the robot's file gives (its joint limits and gripper force) unless set under
-``execute``: ``null`` in the schema, filled from the robot by :func:`study_from_config`."""
+"""Execution settings the robot's file gives (joint limits, gripper force, guarded put-down) unless
+set under ``execute``: ``null`` in the schema, filled from the robot by :func:`study_from_config`."""
 
 
 def _schema(cls: type, name: str, default: Any = None, from_robot: tuple[str, ...] = ()) -> type:
@@ -205,6 +206,7 @@ def app_schema() -> type:
             ("acceleration_limits", list[float], field(default=MISSING)),
             ("gripper_force", list[float], field(default=MISSING)),
             ("grasp_margin", float, field(default=MISSING)),
+            ("place_stop", bool, field(default=False)),
             ("ready_pos", *_list_field(tuple[float, ...], _DEFAULTS.ready_pos)),
         ],
     )
@@ -493,6 +495,7 @@ def _execute_of_robot(execute: dict[str, Any], robot: RobotDescription) -> dict[
     own: dict[str, Any] = {
         "velocity_limits": robot.velocity_limits,
         "acceleration_limits": robot.acceleration_limits,
+        "place_stop": robot.place_stop,
     }
     if robot.gripper == "three_finger":
         own["finger_torque_proximal"], own["finger_torque_distal"] = robot.gripper_force

@@ -12,6 +12,9 @@
 # dwell and the content's settling end once it is at rest); =false turns one off. Off by default,
 # execute.freeze_content (the content frozen in the container while carried upright to the pour): it
 # changed 4 of 546 executed verdicts there.
+# The put-down: execute.place_stop (a guarded put-down that stops once the support carries the held object)
+# is the robot file's place_stop unless set here: off for the LWA4 and the iiwa (the paper's protocol, the
+# arm descends the planned distance), on for the Panda (results/ablation_panda_grip/).
 held_drift_m: 0.01           # object's drift in the hand while carried (lift, transport, pour, home) -> exec_slip
 held_drift_deg: 10.0
 drop_distance_m: 0.05        # drift beyond which the object counts as dropped -> exec_drop

@@ -17,5 +17,7 @@ acceleration_limits: [2.967, 2.967, 3.491, 2.618, 4.538, 4.712, 4.712]
 gripper_force: [2.1, 1.4]
 # Preshape opening beyond the object's width [m]: the same hand as the LWA4's, the same margin.
 grasp_margin: 0.03
+# Put-down as planned (the paper's protocol): the arm descends the planned distance (execute.place_stop).
+place_stop: false
 # Hand position [m] of the ready (home) posture, hand pointing down; every task starts and ends there.
 ready_pos: [0.30, -0.45, 1.10]

@@ -19,5 +19,7 @@ gripper_force: [2.1, 1.4]
 # Preshape opening beyond the object's width [m]: graspbench's choice for the three-finger hand, whose
 # 0.14 m opening leaves room for 1.5 cm each side on every paper object (the studies of results/ use it).
 grasp_margin: 0.03
+# Put-down as planned (the paper's protocol): the arm descends the planned distance (execute.place_stop).
+place_stop: false
 # Hand position [m] of the ready (home) posture, hand pointing down; every task starts and ends there.
 ready_pos: [0.30, -0.45, 1.10]

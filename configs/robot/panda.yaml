@@ -22,5 +22,10 @@ gripper_force: [70.0]
 # repeatability (+-0.1 mm, Panda datasheet); the hand opens 83 mm (the finger joints' 2 x 40 mm stroke,
 # Menagerie's panda.xml, plus the 3 mm pad gap), so a 75 mm pringles can still fits (0.03 fits only 53 mm).
 grasp_margin: 0.005
+# Guarded put-down: the arm stops lowering the held object once the table carries its weight, and opens
+# there (execute.place_stop). The Franka hand's object settles a few mm lower in the jaws than planned,
+# and a put-down that descends the planned distance presses it into the table (results/ablation_panda_grip/);
+# a real Panda put-down stops at the contact it senses (its external-force estimate).
+place_stop: true
 # Hand position [m] of the ready (home) posture, hand pointing down; every task starts and ends there.
 ready_pos: [0.30, -0.45, 1.10]

@@ -20,6 +20,8 @@ home posture. Keys (every value's source is stated as a comment in the file):
 - ``grasp_margin``: how far the gripper's preshape opens beyond the object's width [m] (a hand-specific
   clearance: the three-finger hand's wide opening affords 3 cm, the Franka hand's 83 mm a few mm);
   ``metric.grasps.margin`` overrides it for a study.
+- ``place_stop`` (optional, default false): the executed put-down stops once the support carries the
+  held object (``execute.place_stop``, which overrides it for a study).
 
 This module reads and checks files only; :func:`graspbench.robot.arm.robot_spec` builds the model.
 """
@@ -84,6 +86,8 @@ class RobotDescription:
         gripper_force: ``three_finger``: (proximal, distal) finger torque limits [N·m];
             ``parallel_jaw``: (continuous grip force,) [N].
         grasp_margin: Opening of the gripper's preshape beyond the object's width [m].
+        place_stop: The executed put-down is guarded: it stops once the support carries the held
+            object (:class:`~graspbench.sim.config.ExecConfig` ``place_stop``).
     """
 
     name: str
@@ -98,6 +102,7 @@ class RobotDescription:
     grasp_margin: float
     gripper_mjcf: str | None = None
     attach_site: str | None = None
+    place_stop: bool = False
 
     def __post_init__(self) -> None:
         where = f"robot {self.name!r}"
@@ -120,6 +125,8 @@ class RobotDescription:
                 f"{where}: grasp_margin must be a number in [0, {MAX_GRASP_MARGIN_M}) m, "
                 f"got {self.grasp_margin!r}"
             )
+        if not isinstance(self.place_stop, bool):
+            raise ConfigError(f"{where}: place_stop must be true or false, got {self.place_stop!r}")
         if (self.gripper_mjcf is None) != (self.attach_site is None):
             raise ConfigError(
                 f"{where}: gripper_mjcf and attach_site go together (a gripper MJCF is attached at a "
@@ -143,7 +150,8 @@ class RobotDescription:
                 valid keys or values.
         """
         known = [f.name for f in fields(cls)]
-        required = [f.name for f in fields(cls) if f.name not in ("gripper_mjcf", "attach_site")]
+        optional = ("gripper_mjcf", "attach_site", "place_stop")
+        required = [f.name for f in fields(cls) if f.name not in optional]
         unknown = sorted(set(values) - set(known) - set(STUDY_KEYS))
         if unknown:
             raise ConfigError(
@@ -158,7 +166,11 @@ class RobotDescription:
         kwargs: dict[str, Any] = {}
         for key in known:
             v = values.get(key)
-            if key == "grasp_margin":
+            if key == "place_stop":
+                if v is not None and not isinstance(v, bool):
+                    raise ConfigError(f"{where}: place_stop must be true or false, got {v!r}")
+                kwargs[key] = bool(v)
+            elif key == "grasp_margin":
                 if not isinstance(v, (int, float)) or isinstance(v, bool):
                     raise ConfigError(f"{where}: grasp_margin must be a number [m], got {v!r}")
                 kwargs[key] = float(v)

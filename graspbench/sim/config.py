@@ -260,6 +260,14 @@ class ExecConfig:
             it is still [rad/s].
         perturb: Verdict stability: further executions of every plan under small physical
             perturbations (:class:`PerturbConfig`; off by default).
+        place_stop: A guarded put-down: the arm stops lowering the held object (phase ``place``)
+            at the first control interval in which the support carries the object's weight (its
+            push on the support, summed over its contacts with one body, exceeds the weight of
+            the object and its content), holds the configuration it has reached and opens the hand
+            there, as a robot that feels the contact does. Off (the default, the paper's
+            protocol): the put-down descends the planned distance, pressing an object that sits
+            lower in the hand than planned into the support. ``robot=panda`` turns it on
+            (``configs/robot/panda.yaml``, ``results/ablation_panda_grip/``).
     """
 
     timestep: float = 0.005
@@ -334,6 +342,7 @@ class ExecConfig:
     hold_creep_speed: float = 0.001
     hold_creep_angular_speed: float = 0.01
     perturb: PerturbConfig = field(default_factory=PerturbConfig)
+    place_stop: bool = False
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -353,7 +362,7 @@ class ExecConfig:
             _non_negative(name, getattr(self, name))
         for name in (
             "refsafe", "speculative", "sleep", "particle_collisions", "particle_rotation", "freeze_content",
-            "smooth_pour", "rest_ends_waits",
+            "smooth_pour", "rest_ends_waits", "place_stop",
         ):  # fmt: skip
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"execute.{name} must be true or false, got {getattr(self, name)!r}")

@@ -320,6 +320,10 @@ class _Run:
         self.content = FrozenContent(pm, cfg)  # the poured content, frozen while carried upright
         self.watch_empty = False  # in the waits of the pour: note the tilt at which the content has left
         self.emptied_tilt = float("nan")
+        # The held object's weight with its content [N]: what a guarded put-down's support carries.
+        self.weight = float(m.body_subtreemass[pm.object_body] * np.linalg.norm(m.opt.gravity))
+        self.guard_n: float | None = None  # a guarded put-down's stopping force [N] (None: not guarded)
+        self.touched = False  # the guarded put-down felt the support: the segment ends there
 
     # ------------------------------------------------------------------ phases and stepping
     def begin(self, name: str) -> None:
@@ -386,7 +390,7 @@ class _Run:
         total, pos = int(steps.size), 0
         # Frozen content is watched after every interval: leaving the upright cone thaws it there.
         chunk = 1 if self.recorder is not None or self.content.frozen else _CHUNK_TICKS
-        while pos < total:
+        while pos < total and not self.touched:
             end = min(total, pos + chunk)
             part = slice(pos, end)
             self._chunk(
@@ -492,6 +496,11 @@ class _Run:
                 failure = _Failed(reason, "arm_settle", float(err[ending]))
         else:
             kept, checked = n - 1, n
+        if self.guard_n is not None and failure is None and self.T_hand_object is not None:
+            # A guarded put-down ends at the tick the held object presses on its support enough.
+            touch = tc.first(tr.pressed & (np.nan_to_num(tr.object_force) > self.guard_n))
+            if touch < checked:
+                kept, checked, self.touched = touch, touch + 1, True
         found: list[tuple[int, int, str, str]] = []  # (tick, order in a tick, reason, check)
         if checked and tr.n_robot_contacts:
             largest, over = tc.robot_force(tr, self.max_force, cfg)
@@ -606,11 +615,14 @@ class _Run:
         """``(m, 3)`` world positions of ``grasp_site`` at arm configurations ``Q`` (m, 7) [m]."""
         return self.site_frames(Q)[0]
 
-    def follow(self, path: np.ndarray, smooth: bool = False) -> None:
+    def follow(self, path: np.ndarray, smooth: bool = False, guard_n: float | None = None) -> None:
         """Track one planned segment, then wait for the arm to settle at its end.
 
         ``smooth``: timed as one pass through its samples, stopping at its ends only (else the
         arm stops at its corners, see :func:`~graspbench.sim.timing.time_parameterize`).
+        ``guard_n``: a guarded put-down: the segment ends at the first control interval in which
+        the held object presses on the environment with more than this force [N]; the arm then
+        holds the configuration it has reached and settles there.
         """
         cfg = self.cfg
         corner = None if smooth else 3.0
@@ -626,8 +638,13 @@ class _Run:
         steps = np.array(
             [max(1, round(float(b - a) / self.dt)) for a, b in zip(tp.t[:-1], tp.t[1:], strict=True)]
         )
-        self.step_block(q_cmd + self.ff * qd_cmd, tp.q[1:], steps, track=(tp.q[1:], p_ref[1:]))
-        q_end = tp.q[-1]
+        self.guard_n, self.touched = guard_n, False
+        try:
+            self.step_block(q_cmd + self.ff * qd_cmd, tp.q[1:], steps, track=(tp.q[1:], p_ref[1:]))
+        finally:
+            self.guard_n = None
+        q_end = self.d.qpos[:N_ARM].copy() if self.touched else tp.q[-1]
+        self.touched = False
         self.set_arm(q_end, np.zeros(N_ARM))
         self.settle(q_end)
 
@@ -923,7 +940,8 @@ def execute(
             elif seg.name == "untilt":
                 run.follow(path[skip_untilt:], smooth=smooth)
             else:
-                run.follow(path, smooth=smooth)
+                guard = run.weight if cfg.place_stop and held and phase == "place" else None
+                run.follow(path, smooth=smooth, guard_n=guard)
             if phase == "pour" and seg.name != "untilt":
                 run.note_emptied()
             if dwell_s and dwell_s.get(seg.name, 0.0) > 0:
