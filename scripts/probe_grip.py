@@ -3,20 +3,21 @@
 Plans the first ``--trials`` trials of each ``--object``'s task on ``--robot`` (planning only, every
 selection's distinct successful plan; ``--plans FILE`` keeps them for the next run), executes each
 plan under the robot's execution settings (its joint limits, gripper force and put-down, as a study
-takes them) and reports, per plan: the verdict; the drift in the hand (``slip_m``, the judged
-quantity, measured at the object frame's origin, its bottom) reached by the end of each phase it
-is judged in (lift, transport, pour, carry, home); the largest drift of the object's point that lay
-at the grasp site when the hand closed; the summed normal and tangential force of the hand's
-contacts on the object, the share of them sliding (tangential force at the friction cone's edge)
-and the normal force of each finger or jaw while held; the hand's actuators at their force limit;
-the held object's largest push on the environment and, in a put-down, its first touch on the
-table. Then, over all plans: the drift at each phase's end resolved along gravity, along the hand's
-axes (x closing, z approach) and as a turn about them, per verdict; the put-downs at the first
-touch (the hand's speed, its height above the plan's end of the put-down, how far the object sits
-lower in the hand than at closing, the largest push), for the put-downs that press too hard and the
-others. Then executes the same plans under each ``--setting`` (``key=value`` items, values read as
-YAML, separated by spaces: one setting per argument) and prints, per setting, the drift's median,
-how many plans drift past the threshold and how many within ±20 % of it, and the verdicts.
+takes them; ``--base`` overrides some) and reports, per plan: the verdict; the drift in the hand
+(``slip_m``, the judged quantity, measured at the object frame's origin, its bottom) reached by the
+end of each phase it is judged in (lift, transport, pour, carry, home); the largest drift of the
+object's point that lay at the grasp site when the hand closed; the summed normal and tangential
+force of the hand's contacts on the object, the share of them sliding (tangential force at the
+friction cone's edge) and the normal force of each finger or jaw while held; the hand's actuators at
+their force limit; the held object's largest push on the environment and, in a put-down, its first
+touch on the table. Then, over all plans: the drift at each phase's end resolved along gravity,
+along the hand's axes (x closing, z approach) and as a turn about them, per verdict; the put-downs
+at the first touch (the hand's speed, its height above the plan's end of the put-down, how far the
+object sits lower in the hand than at closing, the largest push), for the put-downs that press too
+hard and the others. Then executes the same plans under each ``--setting`` (``key=value`` items,
+values read as YAML, separated by spaces: one setting per argument) and prints, per setting, the
+drift's median, how many plans drift past the threshold and how many within ±20 % of it, and the
+verdicts.
 
 Run, e.g. (results/ablation_soft_scrub_slip/, results/ablation_panda_grip/)::
 
@@ -316,6 +317,9 @@ def main() -> int:
         help="keep only the plans whose slip_m under the defaults lies in [LO, HI] mm",
     )  # fmt: skip
     ap.add_argument("--setting", action="append", default=[], help="ExecConfig overrides 'key=value ...'")
+    ap.add_argument(
+        "--base", default="", help="ExecConfig overrides 'key=value ...' of the recorded run (default: none)"
+    )
     args = ap.parse_args()
     if args.trials <= 0:
         _fail(f"--trials must be a positive number of trials, got {args.trials}")
@@ -348,6 +352,7 @@ def main() -> int:
     }
     if robot.gripper == "three_finger":
         own["finger_torque_proximal"], own["finger_torque_distal"] = robot.gripper_force
+    own.update(parse_setting(args.base) if args.base else {})
     base = ExecConfig(**own)
     objects = ", ".join(args.object)
     print(f"{len(plans)} plans of {objects} on {args.robot} ({args.task}, trials 0-{args.trials - 1}):")
