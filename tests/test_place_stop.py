@@ -47,7 +47,7 @@ def test_a_malformed_place_stop_is_refused(value: object) -> None:
     with pytest.raises(ConfigError) as info:
         RobotDescription.from_mapping(values)
     assert "place_stop must be true or false" in str(info.value) and "\n" not in str(info.value)
-    with pytest.raises(ConfigError, match="execute.place_stop must be true or false"):
+    with pytest.raises(ConfigError, match=r"execute\.place_stop must be true or false"):
         ExecConfig(place_stop=value)  # type: ignore[arg-type]
 
 
