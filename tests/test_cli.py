@@ -590,6 +590,33 @@ def test_trials_that_raise_exit_1_with_a_summary_and_are_retried(tmp_path, monke
     assert frame["error"].fillna("").eq("").all()
 
 
+def test_a_finished_run_leaves_its_folder_unlocked(tmp_path) -> None:
+    """The writer lock ends with the run, not when the garbage collector gets to its store: with
+    collection off, another writer can lock the folder as soon as run_from_config returns."""
+    import fcntl
+    import gc
+
+    from graspbench.cli import run_from_config
+    from graspbench.experiment.store import LOCK_FILE
+
+    cfg = _compose(
+        *SMOKE,
+        "executor=serial",
+        f"output.run_dir={tmp_path / 'run'}",
+        f"output.report_dir={tmp_path / 'rep'}",
+    )
+    gc.disable()
+    try:
+        assert run_from_config(cfg.copy()) == 0
+        fd = os.open(tmp_path / "run" / LOCK_FILE, os.O_RDWR)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # raises if the run still holds it
+        finally:
+            os.close(fd)
+    finally:
+        gc.enable()
+
+
 def test_a_record_cut_off_mid_write_is_said_in_one_line_and_its_trial_runs_again(tmp_path, capsys) -> None:
     """A run killed in the middle of writing a record leaves a partial last line; the next run says
     so in one line, cuts it off and runs that trial again, and the records end whole."""

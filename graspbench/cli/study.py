@@ -314,8 +314,12 @@ def run_from_config(cfg: Any) -> int:
         study = study_from_config(cfg)
         run_dir, report_dir = Path(study.run_dir), Path(study.report_dir)
         owner = _check_outputs(cfg, study)
-        with _ray_connection(study.executor, study.workers, study.address):  # before the store
-            store = RecordStore(run_dir, settings=_identity(cfg))
+        # The store's writer lock is released when the block ends, not when the store is collected:
+        # a second run in the same process (a sweep job, a test) finds the folder free.
+        with (
+            _ray_connection(study.executor, study.workers, study.address),  # before the store
+            RecordStore(run_dir, settings=_identity(cfg)) as store,
+        ):
             _say_cut_off_record(store)
             t0 = time.perf_counter()
             summary = run_study(
@@ -329,8 +333,8 @@ def run_from_config(cfg: Any) -> int:
                 progress=study.progress,
             )
             wall = time.perf_counter() - t0
-        store.export()
-        frame = _study_rows(store.frame(), study.keys)
+            store.export()
+            frame = _study_rows(store.frame(), study.keys)
         meta = {
             "command": "graspbench " + " ".join(sys.argv[1:]),
             "study": study.name,
