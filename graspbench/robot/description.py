@@ -166,10 +166,8 @@ class RobotDescription:
         kwargs: dict[str, Any] = {}
         for key in known:
             v = values.get(key)
-            if key == "place_stop":
-                if v is not None and not isinstance(v, bool):
-                    raise ConfigError(f"{where}: place_stop must be true or false, got {v!r}")
-                kwargs[key] = bool(v)
+            if key == "place_stop":  # optional; __post_init__ checks the value
+                kwargs[key] = False if v is None else v
             elif key == "grasp_margin":
                 if not isinstance(v, (int, float)) or isinstance(v, bool):
                     raise ConfigError(f"{where}: grasp_margin must be a number [m], got {v!r}")
