@@ -13,7 +13,8 @@ PHYSICS_MODULES = frozenset(
     {
         "test_sim_execute", "test_sim_model", "test_sim_particles", "test_sim_timing", "test_sim_checks",
         "test_sim_perturb", "test_execution", "test_regression", "test_trial", "test_multi_step",
-        "test_iiwa14", "test_panda", "test_render", "test_sim_rollout", "test_sim_trace_checks",
+        "test_iiwa14", "test_panda", "test_place_stop", "test_render", "test_sim_rollout",
+        "test_sim_trace_checks",
     }
 )  # fmt: skip
 """Test modules whose outcomes come from MuJoCo physics (executed verdicts, contacts, perturbed

@@ -178,3 +178,32 @@ def test_a_parallel_jaw_presses_with_the_robot_files_grip_force() -> None:
     for g in pm.pad_geoms:
         assert m.geom_condim[g] == cfg.pad_condim and m.geom_priority[g] == 1
     np.testing.assert_allclose(pm.hand_ctrl_of([0.01, 0.03]), [0.02])
+
+
+@pytest.mark.parametrize(("start", "ctrl"), [(0.0, 0.04), (0.04, 0.0)])
+def test_the_franka_jaws_move_without_chatter(start: float, ctrl: float) -> None:
+    """robot=panda, jaws alone in free space: driven open or closed they reach the set point within
+    0.5 s and stay there. The jaws' damping sits on their joints, which implicitfast integrates
+    implicitly whether the actuator's force is at its limit or not; as a velocity term of the
+    force-limited actuator, MuJoCo 4.2 left the opening jaws chattering between two positions
+    2 cm apart at 4.4 m/s (4.1 did not)."""
+    pm = build_physics_model(WorldSpec(object="pringles", robot="panda"), ExecConfig())
+    m = pm.model
+    (a,) = pm.hand_ctrl
+    assert m.actuator_biasprm[a, 2] == 0.0
+    d = mujoco.MjData(m)
+    mujoco.mj_resetData(m, d)
+    jaws, dofs = pm.hand_qpos, pm.hand_dof
+    d.qpos[jaws] = start
+    mujoco.mj_forward(m, d)
+    d.ctrl[a] = pm.hand_ctrl_of([ctrl, ctrl])[0]
+    steps = round(0.5 / m.opt.timestep)
+    late = []
+    for i in range(2 * steps):
+        mujoco.mj_step(m, d)
+        if i >= steps:
+            late.append((d.qpos[jaws].copy(), d.qvel[dofs].copy()))
+    q = np.array([x for x, _ in late])
+    v = np.array([y for _, y in late])
+    np.testing.assert_allclose(q, ctrl, atol=1e-3)  # 1 mm of a 40 mm stroke
+    assert np.abs(v).max() < 0.01  # m/s; the chatter ran at 4.4 m/s

@@ -22,7 +22,10 @@
         </default>
       </default>
       <default class="finger">
-        <joint axis="0 1 0" type="slide" range="0 0.04" armature="0" damping="10"/>
+        <!-- Damping 30 N s/m: the menagerie's 10 plus the 20 per jaw that a velocity term of 40 N s/m on the
+          jaws' tendon (coefficients 0.5) would give. On the joint, implicitfast integrates it implicitly
+          whatever the actuator's force limit does (README.md, "Jaw damping"). -->
+        <joint axis="0 1 0" type="slide" range="0 0.04" armature="0" damping="30"/>
       </default>
     </default>
   </default>
@@ -141,9 +144,9 @@
       ctrlrange="-0.0175 3.7525"/>
     <general class="panda" name="actuator7" joint="joint7" gainprm="2000" biasprm="0 -2000 -200" forcerange="-12 12"/>
     <!-- The jaws: opening per finger 0-0.04 m on a 0-0.04 control, force limited to the grip force of the
-      robot file (set by the physics model). -->
+      robot file (set by the physics model). No velocity term: the jaws' damping is on their joints. -->
     <general class="panda" name="actuator8" tendon="split" forcerange="-100 100" ctrlrange="-0.2 0.04"
-      gainprm="1000 0 0" biasprm="0 -1000 -40"/>
+      gainprm="1000 0 0" biasprm="0 -1000 0"/>
   </actuator>
 
   <keyframe>
