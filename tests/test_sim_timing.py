@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -137,6 +138,22 @@ def test_a_smooth_pass_does_not_stop_at_the_corners_and_stays_between_the_sample
     lo, hi = np.minimum(P[1:], P[:-1]), np.maximum(P[1:], P[:-1])
     for q in tp.q:
         assert np.any(np.all((q >= lo - 1e-12) & (q <= hi + 1e-12), axis=1))
+
+
+def test_a_smooth_pass_toppra_cannot_time_stops_at_its_sharp_turns() -> None:
+    """A planned untilt (soft_scrub into red_plate, trial 76) that turns by 146 deg at one sample: toppra's
+    solve of the whole pass fails, so the pass stops at its turns of more than 90 deg and is smooth
+    between them; the samples are still followed in order and the limits kept."""
+    P = np.load(Path(__file__).parent / "data" / "smooth_pass_reversal_path.npy")
+    assert len(split_at_corners(P, 90.0)) == 3
+    tp = time_parameterize(P, V, A, dt=0.005, corner_deg=None)
+    assert np.array_equal(tp.q[0], P[0]) and np.array_equal(tp.q[-1], P[-1])
+    assert np.all(np.abs(tp.qd) <= V * (1 + 1e-6))
+    for corner in (P[86], P[90]):  # at rest at each sharp turn
+        i = int(np.argmin(np.linalg.norm(tp.q - corner, axis=1)))
+        assert np.linalg.norm(tp.q[i] - corner) < 1e-12 and np.all(tp.qd[i] == 0)
+    stops = time_parameterize(P, V, A, dt=0.005)
+    assert tp.duration < 0.85 * stops.duration  # still smooth between the turns
 
 
 def test_a_smooth_pass_backwards_is_the_same_motion_run_backwards() -> None:

@@ -205,6 +205,10 @@ trajectory accelerate up to 4.9 times the limit between grid points, 16 keeps it
 the (unscaled) limits."""
 
 
+_REVERSAL_DEG = 90.0
+"""Direction change [deg] at which a smooth pass that toppra cannot time stops and turns instead."""
+
+
 @functools.lru_cache(maxsize=4)
 def _smooth_trajectory(P_bytes: bytes, dof: int, vlim: bytes, alim: bytes) -> Any:
     """toppra's trajectory through the samples ``P_bytes`` (``(n, dof)`` floats), from rest to rest."""
@@ -229,7 +233,15 @@ def _retime_smooth(P: np.ndarray, vlim: np.ndarray, alim: np.ndarray, dt: float)
     """
     flip = tuple(P[-1]) < tuple(P[0])
     C = np.ascontiguousarray(P[::-1] if flip else P)
-    traj = _smooth_trajectory(C.tobytes(), C.shape[1], vlim.tobytes(), alim.tobytes())
+    try:
+        traj = _smooth_trajectory(C.tobytes(), C.shape[1], vlim.tobytes(), alim.tobytes())
+    except ConfigError:
+        # toppra's solve can fail through a near reversal of the path (seen: a planned untilt turning
+        # by 146 deg at one sample): the arm stops at the path's sharp turns and passes the rest smoothly.
+        pieces = [piece for piece in split_at_corners(P, _REVERSAL_DEG) if piece.shape[0] >= 2]
+        if len(pieces) < 2:
+            raise
+        return _joined([_retime_smooth(piece, vlim, alim, dt) for piece in pieces])
     duration = float(traj.duration)
     t = _sample_times(duration, dt)
     tc = np.clip(duration - t, 0.0, duration) if flip else t
@@ -295,12 +307,17 @@ def time_parameterize(
         if D.shape[0] > 2:
             return _retime_smooth(D, vlim, alim, dt)
         corner_deg = 180.0  # one straight piece (or a single configuration)
-    ts, qs, qds = [np.zeros(1)], [P[:1].copy()], [np.zeros((1, dof))]
+    pieces = [piece for piece in split_at_corners(P, corner_deg) if piece.shape[0] >= 2]
+    if not pieces:
+        return TimedPath(np.zeros(1), P[:1].copy(), np.zeros((1, dof)))
+    return _joined([_retime_piece(piece, vlim, alim, dt) for piece in pieces])
+
+
+def _joined(parts: list[TimedPath]) -> TimedPath:
+    """Timed pieces one after another (each starts where, and when, the previous one stopped at rest)."""
+    ts, qs, qds = [parts[0].t[:1]], [parts[0].q[:1]], [parts[0].qd[:1]]
     t0 = 0.0
-    for piece in split_at_corners(P, corner_deg):
-        if piece.shape[0] < 2:
-            continue
-        tp = _retime_piece(piece, vlim, alim, dt)
+    for tp in parts:
         ts.append(t0 + tp.t[1:])
         qs.append(tp.q[1:])
         qds.append(tp.qd[1:])
