@@ -11,6 +11,7 @@ from report_data import executed, hand_records, legacy, margined, row
 
 from graspbench.errors import AssetError, ConfigError
 from graspbench.report.formats import to_latex, to_long, to_markdown
+from graspbench.report.names import user_selections
 from graspbench.report.paper import (
     load_paper_tables,
     paper_tables,
@@ -226,6 +227,20 @@ def test_survival_and_causes_of_execution_failure(hand: pd.DataFrame) -> None:
     assert keys == ["I", "II", "III", "IV", "V", "S1", "E1", "E2"]
     for t in (e1, e2):
         assert to_markdown(t).startswith(f"**Table {t.key}.**") and r"\bottomrule" in to_latex(t)
+
+
+def test_a_study_with_an_error_row_gets_its_tables(hand: pd.DataFrame) -> None:
+    """A trial that raised is one row without a selection (``failure_reason`` ``error``): every table is
+    made, with no column for a missing selection."""
+    ex = executed(hand, FAILS)
+    err = {**row(trial=10), "selection": None, "plan_success": False, "failure_reason": "error"}
+    with_error = pd.concat([ex, pd.DataFrame([err])], ignore_index=True)
+    tables = paper_tables(with_error, load_paper_tables())
+    assert [t.key for t in tables] == ["I", "II", "III", "IV", "V", "S1", "E1", "E2"]
+    e1 = table_survival(with_error)
+    assert list(e1.cells.columns) == ["Start", "Goal", "Avg"]
+    assert list(e1.cells.iloc[0]) == list(table_survival(ex).cells.iloc[0])
+    assert user_selections(set(with_error["selection"])) == []  # no "rule" named nan
 
 
 def test_borderline_verdicts_per_condition_and_selection(hand: pd.DataFrame) -> None:

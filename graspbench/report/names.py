@@ -72,8 +72,9 @@ def display_name(name: str) -> str:
 
 
 def user_selections(values: Sequence[str] | set[str]) -> list[str]:
-    """The distinct selections of ``values`` that are not built in (users' rules), by name."""
-    return sorted({str(v) for v in values if not is_builtin_selection(str(v))})
+    """The distinct selections of ``values`` that are not built in (users' rules), by name; missing
+    values (an error row's selection) are left out."""
+    return sorted({v for v in values if isinstance(v, str) and not is_builtin_selection(v)})
 
 
 def rank(value: str, order: Sequence[str]) -> tuple[int, str]:
@@ -82,8 +83,11 @@ def rank(value: str, order: Sequence[str]) -> tuple[int, str]:
 
 
 def ordered(values: Sequence[str] | set[str], order: Sequence[str]) -> list[str]:
-    """The distinct ``values`` in ``order`` first, then the others by name."""
-    return sorted(set(values), key=lambda v: rank(v, order))
+    """The distinct ``values`` in ``order`` first, then the others by name.
+
+    Missing values (not strings: the selection of a trial's error row is missing) are left out.
+    """
+    return sorted({v for v in values if isinstance(v, str)}, key=lambda v: rank(v, order))
 
 
 def group_sort_key(key: Sequence[str]) -> tuple[Any, ...]:
