@@ -207,6 +207,7 @@ def test_rows_the_store_cannot_hold_are_recorded_as_errors(tmp_path: Path) -> No
 
 
 CHILD = """
+import signal
 import sys
 sys.path.insert(0, {here!r})
 from pathlib import Path
@@ -215,6 +216,9 @@ from graspbench.experiment.runner import run_study
 from graspbench.experiment.store import RecordStore
 
 if __name__ == "__main__":
+    # A terminal's Ctrl-C: Python's own handler, also when this test runs under a parent that ignores
+    # SIGINT (a job started in the background of a non-interactive shell inherits the ignore).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     store = RecordStore(Path({folder!r}), STUDY)
     settings = ToySettings(sleep_s=0.25, pid_dir={pids!r})
     keys = make_keys({trials})
