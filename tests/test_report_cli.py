@@ -311,3 +311,28 @@ def test_a_report_folder_takes_its_study_again_and_no_other(
     _fails([str(other), "--out", str(out)], f"report folder {out} holds the report of another study", capsys)
     _fails([str(other), "--out", str(run_dir)], "holds the records of another study", capsys)
     assert _listing(out) == before
+
+
+def test_a_rebuilt_report_states_the_wall_time_given_and_its_manifests_machine(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    """``--wall-time-s``: a report rebuilt from records (a run resumed in segments) gets the Run section's
+    wall time and the machine of the records' one manifest, which ``scripts/study_cost.py`` reads."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from study_cost import recorded_run
+
+    here = provenance.current_manifest()
+    report_main([str(run_dir), "--out", str(tmp_path / "out"), "--wall-time-s", "12382"])
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "- **wall_time_s**: 12382.0" in report
+    assert recorded_run(tmp_path / "out") == (12382.0, here["cpu"]["cores"], here["cpu"]["cores"])
+
+
+@pytest.mark.parametrize(("value", "needle"), [("0", "positive number"), ("nan", "positive number")])
+def test_a_bad_wall_time_is_refused_before_any_output(
+    run_dir: Path, tmp_path: Path, value: str, needle: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _fails([str(run_dir), "--out", str(tmp_path / "out"), "--wall-time-s", value], needle, capsys)
+    assert not (tmp_path / "out").exists()

@@ -1,15 +1,40 @@
-"""``graspbench-report RUN_DIR [--out DIR] [--stability DIR] [--ablation NAME=DIR]``: a study's
-tables and report rebuilt from existing records (``records.jsonl`` or ``records.parquet``; RUN_DIR is
-only read), by default into ``RUN_DIR/report``."""
+"""``graspbench-report RUN_DIR [--out DIR] [--stability DIR] [--ablation NAME=DIR] [--wall-time-s S]``:
+a study's tables and report rebuilt from existing records (``records.jsonl`` or ``records.parquet``;
+RUN_DIR is only read), by default into ``RUN_DIR/report``."""
 
 from __future__ import annotations
 
+import math
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 from graspbench.cli.messages import OneLineParser, check_writable, fail, say_warning
 from graspbench.errors import GraspbenchError
+
+
+def _run_facts(wall_time_s: float, manifests: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The Run section's wall time and machine for ``--wall-time-s``: the machine is the one manifest's.
+
+    Raises:
+        GraspbenchError: a wall time that is not a positive number, or records of no or several manifests.
+    """
+    if not (math.isfinite(wall_time_s) and wall_time_s > 0):
+        raise GraspbenchError(f"--wall-time-s must be a positive number of seconds, got {wall_time_s:g}")
+    if len(manifests) != 1:
+        raise GraspbenchError(
+            f"--wall-time-s needs the records of one manifest to name their machine, found {len(manifests)}"
+        )
+    (m,) = manifests.values()
+    machine = {
+        "cpus": m["cpu"]["cores"],
+        "platform": m["os"]["platform"],
+        "python": m["python"]["version"],
+        "mujoco": m["packages"].get("mujoco"),
+        "numpy": m["packages"].get("numpy"),
+    }
+    return {"wall_time_s": round(float(wall_time_s), 1), "machine": machine}
 
 
 def report_main(argv: list[str] | None = None) -> None:
@@ -76,6 +101,14 @@ def report_main(argv: list[str] | None = None) -> None:
         "repeatable): report.md compares success and claims on the shared trials",
     )
     ap.add_argument(
+        "--wall-time-s",
+        type=float,
+        default=None,
+        metavar="S",
+        help="the study's wall time [s], for a report rebuilt from its records (e.g. the sum of a resumed "
+        "run's segments): the Run section states it with the machine of the records' manifest",
+    )
+    ap.add_argument(
         "--overwrite",
         action="store_true",
         help="write the report even into a folder holding a README, another study's records or report",
@@ -92,6 +125,7 @@ def report_main(argv: list[str] | None = None) -> None:
             say_warning(str(w.message), prog)
         records = prepare_records(frame)
         manifests = read_manifests(args.run_dir)
+        run_facts = _run_facts(args.wall_time_s, manifests) if args.wall_time_s is not None else {}
         stability = None
         if args.stability is not None:
             stability = prepare_records(read_records(args.stability))
@@ -141,7 +175,7 @@ def report_main(argv: list[str] | None = None) -> None:
                 records,
                 out,
                 paper=paper,
-                meta={"command": command},
+                meta={"command": command, **run_facts},
                 manifests=manifests,
                 stability=stability,
                 ablations=ablations,
