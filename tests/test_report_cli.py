@@ -70,11 +70,9 @@ def test_committed_results_rebuild_to_the_committed_tables(
     out = tmp_path / "rebuilt"
     report_main([str(COMMITTED), "--out", str(out)])
     printed = capsys.readouterr()
-    assert "18750 records" in printed.out and printed.err == ""  # one environment (not recorded): no warning
-    assert (
-        "- **environment not recorded** (18750 records carry no `manifest_id`)"
-        in (out / "report.md").read_text()
-    )
+    assert "18746 records" in printed.out and printed.err == ""  # one environment: no warning
+    manifest = json.loads((COMMITTED / "manifest.json").read_text())
+    assert f"- **{manifest['manifest_id']}** (18746 records): graspbench " in (out / "report.md").read_text()
     for name in TABLE_FILES:
         assert (out / name).read_bytes() == (COMMITTED / name).read_bytes(), name
     assert _listing(COMMITTED) == before  # nothing written, no lock taken
