@@ -353,6 +353,21 @@ def current_manifest() -> dict[str, Any]:
     return json.loads(_current_text())
 
 
+def machine_facts(manifest: Mapping[str, Any]) -> dict[str, Any]:
+    """The machine line of a report's Run section (cores, platform, Python, MuJoCo, NumPy), from a manifest.
+
+    A run states it from its own manifest; ``graspbench-report --wall-time-s`` from the records'.
+    """
+    packages = manifest["packages"]
+    return {
+        "cpus": manifest["cpu"]["cores"],
+        "platform": manifest["os"]["platform"],
+        "python": manifest["python"]["version"],
+        "mujoco": packages.get("mujoco"),
+        "numpy": packages.get("numpy"),
+    }
+
+
 def manifest_text(manifest: Mapping[str, Any]) -> str:
     """A manifest as its file holds it (indented JSON, a final newline)."""
     return json.dumps(manifest, indent=2) + "\n"

@@ -26,15 +26,10 @@ def _run_facts(wall_time_s: float, manifests: dict[str, dict[str, Any]]) -> dict
         raise GraspbenchError(
             f"--wall-time-s needs the records of one manifest to name their machine, found {len(manifests)}"
         )
+    from graspbench.provenance import machine_facts
+
     (m,) = manifests.values()
-    machine = {
-        "cpus": m["cpu"]["cores"],
-        "platform": m["os"]["platform"],
-        "python": m["python"]["version"],
-        "mujoco": m["packages"].get("mujoco"),
-        "numpy": m["packages"].get("numpy"),
-    }
-    return {"wall_time_s": round(float(wall_time_s), 1), "machine": machine}
+    return {"wall_time_s": round(float(wall_time_s), 1), "machine": machine_facts(m)}
 
 
 def report_main(argv: list[str] | None = None) -> None:

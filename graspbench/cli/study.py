@@ -14,7 +14,6 @@ import dataclasses
 import difflib
 import itertools
 import os
-import platform
 import re
 import sys
 import time
@@ -44,19 +43,6 @@ def _say_cut_off_record(store: Any) -> None:
             f"{store.path / RECORDS_FILE} ends with {store.incomplete_record}: a write cut off when an "
             "earlier run was stopped; it is discarded and its trial runs again"
         )
-
-
-def _machine() -> dict[str, Any]:
-    import mujoco
-    import numpy
-
-    return {
-        "cpus": os.cpu_count(),
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "mujoco": mujoco.__version__,
-        "numpy": numpy.__version__,
-    }
 
 
 # -- the closed schema -----------------------------------------------------------------------------------
@@ -305,7 +291,7 @@ def run_from_config(cfg: Any) -> int:
     from graspbench.experiment.runner import run_study
     from graspbench.experiment.store import RecordStore
     from graspbench.experiment.trial import run_trial
-    from graspbench.provenance import read_manifests
+    from graspbench.provenance import current_manifest, machine_facts, read_manifests
     from graspbench.report import environments_warning, write_report
 
     try:
@@ -344,7 +330,7 @@ def run_from_config(cfg: Any) -> int:
             "trials_retried": summary.n_retried,
             "errors": summary.n_errors,
             "wall_time_s": round(wall, 1),
-            "machine": _machine(),
+            "machine": machine_facts(current_manifest()),
         }
         manifests = read_manifests(run_dir)
         claim_report_folder(report_dir, owner)

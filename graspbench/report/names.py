@@ -71,10 +71,15 @@ def display_name(name: str) -> str:
     return DISPLAY_NAMES.get(name, name.replace("_", " ").capitalize())
 
 
+def _present(values: Sequence[str] | set[str]) -> set[str]:
+    """The distinct names of ``values``, missing ones (not strings: an error row's selection) left out."""
+    return {v for v in values if isinstance(v, str)}
+
+
 def user_selections(values: Sequence[str] | set[str]) -> list[str]:
     """The distinct selections of ``values`` that are not built in (users' rules), by name; missing
     values (an error row's selection) are left out."""
-    return sorted({v for v in values if isinstance(v, str) and not is_builtin_selection(v)})
+    return sorted({v for v in _present(values) if not is_builtin_selection(v)})
 
 
 def rank(value: str, order: Sequence[str]) -> tuple[int, str]:
@@ -87,7 +92,7 @@ def ordered(values: Sequence[str] | set[str], order: Sequence[str]) -> list[str]
 
     Missing values (not strings: the selection of a trial's error row is missing) are left out.
     """
-    return sorted({v for v in values if isinstance(v, str)}, key=lambda v: rank(v, order))
+    return sorted(_present(values), key=lambda v: rank(v, order))
 
 
 def group_sort_key(key: Sequence[str]) -> tuple[Any, ...]:
