@@ -211,17 +211,15 @@ _REVERSAL_DEG = 90.0
 
 @functools.lru_cache(maxsize=4)
 def _smooth_trajectory(P_bytes: bytes, dof: int, vlim: bytes, alim: bytes) -> Any:
-    """toppra's trajectory through the samples ``P_bytes`` (``(n, dof)`` floats), from rest to rest."""
+    """toppra's trajectory through the samples ``P_bytes`` (``(n, dof)`` floats), from rest to rest;
+    ``None`` when toppra finds none (kept in the cache too: the reverse pass does not solve again)."""
     from graspbench.sim import toppra_lean
 
     P = np.frombuffer(P_bytes, dtype=float).reshape(-1, dof)
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
     grid = np.linspace(0.0, s[-1], int(np.clip(_SMOOTH_GRID_PER_SAMPLE * P.shape[0], 30, 8000)))
     inst = toppra_lean.TOPPRA(list(_constraints(vlim, alim, dof)), _MonotonePath(s, P), grid)
-    traj = inst.compute_trajectory(0.0, 0.0)
-    if traj is None:  # does not happen for box limits on a regular path
-        raise ConfigError("toppra found no time parameterization of the path")
-    return traj
+    return inst.compute_trajectory(0.0, 0.0)
 
 
 def _retime_smooth(P: np.ndarray, vlim: np.ndarray, alim: np.ndarray, dt: float) -> TimedPath:
@@ -233,14 +231,13 @@ def _retime_smooth(P: np.ndarray, vlim: np.ndarray, alim: np.ndarray, dt: float)
     """
     flip = tuple(P[-1]) < tuple(P[0])
     C = np.ascontiguousarray(P[::-1] if flip else P)
-    try:
-        traj = _smooth_trajectory(C.tobytes(), C.shape[1], vlim.tobytes(), alim.tobytes())
-    except ConfigError:
+    traj = _smooth_trajectory(C.tobytes(), C.shape[1], vlim.tobytes(), alim.tobytes())
+    if traj is None:
         # toppra's solve can fail through a near reversal of the path (seen: a planned untilt turning
         # by 146 deg at one sample): the arm stops at the path's sharp turns and passes the rest smoothly.
         pieces = [piece for piece in split_at_corners(P, _REVERSAL_DEG) if piece.shape[0] >= 2]
         if len(pieces) < 2:
-            raise
+            raise ConfigError("toppra found no time parameterization of the path")
         return _joined([_retime_smooth(piece, vlim, alim, dt) for piece in pieces])
     duration = float(traj.duration)
     t = _sample_times(duration, dt)
